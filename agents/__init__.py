@@ -1,0 +1,1 @@
+"""Controllers for RoadRide-v0: passive dampers and the classical semi-active laws."""

@@ -1,0 +1,1 @@
+"""The ``roadenv`` command line: one subcommand per module in this package."""

@@ -1,0 +1,1 @@
+"""The evaluation harness: every agent on the same roads, tables with confidence intervals."""
