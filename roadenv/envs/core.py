@@ -1,0 +1,606 @@
+"""The batched RoadRide core: B episodes stepped at once by one fused numba kernel.
+
+:class:`RideCore` owns every per-episode array (vehicle state, road buffers,
+comfort-filter state, counters) and steps them all in one compiled call. The single
+env (B = 1), the Gymnasium vector env and the SB3 VecEnv are thin adapters over it,
+so there is exactly one implementation of the physics, the reward and the
+observation. The equations of motion are those of :mod:`roadenv.vehicle.core`
+(called from the kernel, not copied); the comfort filter is
+:func:`roadenv.comfort.streaming.sos_filter_sample`.
+
+Randomness: each episode draws its road class, speed, payload, sensor-noise seed and
+road (in that order) from the generator of its own env slot, so env ``i`` of a
+batch seeded ``s + i`` and a single env seeded ``s + i`` see the same episodes.
+
+Per-env memory is dominated by the road buffer: two float32 tracks over the
+episode's length (about 4,000 samples each at the defaults, 32 kB per env).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numba as nb
+import numpy as np
+
+from roadenv.comfort.iso2631 import weighting_sos
+from roadenv.comfort.streaming import sos_filter_sample
+from roadenv.envs.config import RideConfig
+from roadenv.road.generate import prepare_lr_synthesis
+from roadenv.road.iso8608 import RoadSpectrum
+from roadenv.vehicle import core as vc
+from roadenv.vehicle.model import stiffness_matrix
+
+# --- reward terms and raw signals per env (columns of RideCore.terms) -----------------
+T_REWARD = 0  # the reward: minus the sum of the weighted terms below
+T_COMFORT = 1  # comfort * (a_w / comfort_ref)^2
+T_ROLL = 2  # roll * (roll / roll_ref)^2
+T_TYRE = 3  # tyre * mean((F_t / F_static)^2) / tyre_ref^2
+T_TRAVEL = 4  # travel * mean((d / travel_limit)^2) / travel_ref^2
+T_BUMP = 5  # bump * number of wheels on a bump stop
+T_TERMINAL = 6  # terminal penalty (only on a terminating step)
+T_WEIGHTED_ACC = 7  # raw: Wk-weighted heave acceleration a_w [m/s^2]
+N_TERMS = 8
+TERM_NAMES = ("comfort", "roll", "tyre", "travel", "bump", "terminal")
+
+# --- flags per env ---------------------------------------------------------------------
+F_TERMINATED, F_TRUNCATED, F_LIFTOFF, F_OVERTRAVEL = 0, 1, 2, 3
+N_FLAGS = 4
+
+# --- counters per env -----------------------------------------------------------------
+K_STEP, K_AIRBORNE = 0, 1
+
+# --- constants vector -----------------------------------------------------------------
+(
+    C_DT,
+    C_H,
+    C_NSUB,
+    C_CMIN,
+    C_CMAX,
+    C_WHEELBASE,
+    C_DX,
+    C_W_COMFORT,
+    C_W_ROLL,
+    C_W_TYRE,
+    C_W_TRAVEL,
+    C_W_BUMP,
+    C_REF_COMFORT,
+    C_REF_ROLL,
+    C_REF_TYRE,
+    C_REF_TRAVEL,
+    C_OVERTRAVEL,
+    C_LIFT_STEPS,
+    C_NSTEPS,
+    C_OBS_FULL,
+    C_NPREVIEW,
+    C_PREVIEW_D,
+    C_NOISE,
+    C_TERMINAL,
+) = range(24)
+N_CONST = 24
+
+#: Penalty per remaining control step when an episode terminates on a physical failure:
+#: three times the nominal passive cost per step, so that ending an episode early never
+#: pays.
+TERMINAL_PENALTY_PER_STEP = 3.0
+
+# --- observation layout -----------------------------------------------------------------
+_C4 = ("FL", "FR", "RL", "RR")
+#: The ``sensors`` observation: what a production semi-active car measures.
+SENSOR_CHANNELS: tuple[tuple[str, str, float], ...] = (
+    *((f"body_acc_{c}", "m/s^2", 1.0) for c in _C4),
+    *((f"body_vel_{c}", "m/s", 0.1) for c in _C4),
+    *((f"deflection_{c}", "m", 0.01) for c in _C4),
+    *((f"deflection_rate_{c}", "m/s", 0.1) for c in _C4),
+    ("pitch_rate", "rad/s", 0.02),
+    ("roll_rate", "rad/s", 0.02),
+    *((f"damping_{c}", "1", 0.0) for c in _C4),
+)
+"""(name, unit, noise scale) of each ``sensors`` entry; noise std = sensor_noise * scale."""
+
+#: The ``full`` observation: the whole state of the episode.
+FULL_CHANNELS: tuple[tuple[str, str, float], ...] = (
+    ("heave", "m", 0.0),
+    ("pitch", "rad", 0.0),
+    ("roll", "rad", 0.0),
+    *((f"wheel_{c}", "m", 0.0) for c in _C4),
+    ("heave_rate", "m/s", 0.0),
+    ("pitch_rate", "rad/s", 0.0),
+    ("roll_rate", "rad/s", 0.0),
+    *((f"wheel_rate_{c}", "m/s", 0.0) for c in _C4),
+    *((f"road_{c}", "m", 0.0) for c in _C4),
+    *((f"damping_{c}", "1", 0.0) for c in _C4),
+    *((f"comfort_filter_{k}", "m/s^2", 0.0) for k in range(8)),
+)
+N_SENSORS = len(SENSOR_CHANNELS)
+N_FULL = len(FULL_CHANNELS)
+OBS_BODY_ACC, OBS_BODY_VEL, OBS_DEFLECTION, OBS_DEFLECTION_RATE = 0, 4, 8, 12
+OBS_PITCH_RATE, OBS_ROLL_RATE, OBS_DAMPING = 16, 17, 18
+FULL_STATE, FULL_ROAD, FULL_DAMPING, FULL_FILTER = 0, 14, 18, 22
+
+_SENSOR_SCALE = np.array([s for _, _, s in SENSOR_CHANNELS])
+
+
+# ======================================================================================
+# Kernel
+# ======================================================================================
+@nb.njit(cache=True, inline="always")
+def _track_at(track, dx, x):  # type: ignore[no-untyped-def]
+    """Height of a periodic track (float32 samples every dx metres) at distance x."""
+    n = track.shape[0]
+    u = x / dx
+    k = math.floor(u)
+    f = u - k
+    i0 = int(k) % n
+    i1 = i0 + 1
+    if i1 == n:
+        i1 = 0
+    return (1.0 - f) * track[i0] + f * track[i1]
+
+
+@nb.njit(cache=True, inline="always")
+def _wheel_heights(road_b, dx, x_front, wheelbase, out):  # type: ignore[no-untyped-def]
+    """Road under FL, FR, RL, RR: the rear wheels see the front profile L metres back."""
+    out[0] = _track_at(road_b[0], dx, x_front)
+    out[1] = _track_at(road_b[1], dx, x_front)
+    out[2] = _track_at(road_b[0], dx, x_front - wheelbase)
+    out[3] = _track_at(road_b[1], dx, x_front - wheelbase)
+
+
+@nb.njit(cache=True, inline="always")
+def _gauss(noise, b):  # type: ignore[no-untyped-def]
+    """A standard normal from the env's own xorshift64* stream (Box-Muller)."""
+    s = noise[b]
+    s ^= s >> np.uint64(12)
+    s ^= s << np.uint64(25)
+    s ^= s >> np.uint64(27)
+    u1 = ((s * np.uint64(2685821657736338717)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    s ^= s >> np.uint64(12)
+    s ^= s << np.uint64(25)
+    s ^= s >> np.uint64(27)
+    u2 = ((s * np.uint64(2685821657736338717)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    noise[b] = s
+    return math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@nb.njit(cache=True)
+def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):  # type: ignore[no-untyped-def]
+    """Write env b's observation from its state and the outputs row ``out[b]``."""
+    o = obs[b]
+    r = out[b]
+    span = k[C_CMAX] - k[C_CMIN]
+    if k[C_OBS_FULL] != 0.0:
+        for j in range(14):
+            o[FULL_STATE + j] = state[b, j]
+        for i in range(4):
+            o[FULL_ROAD + i] = r[vc.OUT_ROAD + i]
+            o[FULL_DAMPING + i] = 2.0 * (c_act[b, i] - k[C_CMIN]) / span - 1.0 if span > 0 else 0.0
+        nsec = wk.shape[1]
+        for j in range(nsec):
+            o[FULL_FILTER + 2 * j] = wk[b, j, 0]
+            o[FULL_FILTER + 2 * j + 1] = wk[b, j, 1]
+        base = N_FULL
+    else:
+        for i in range(4):
+            o[OBS_BODY_ACC + i] = r[vc.OUT_CORNER_ACC + i]
+            o[OBS_BODY_VEL + i] = r[vc.OUT_CORNER_VEL + i]
+            o[OBS_DEFLECTION + i] = r[vc.OUT_DEFLECTION + i]
+            o[OBS_DEFLECTION_RATE + i] = r[vc.OUT_DEFLECTION_RATE + i]
+            o[OBS_DAMPING + i] = 2.0 * (c_act[b, i] - k[C_CMIN]) / span - 1.0 if span > 0 else 0.0
+        o[OBS_PITCH_RATE] = state[b, vc.STATE_PITCH_RATE]
+        o[OBS_ROLL_RATE] = state[b, vc.STATE_ROLL_RATE]
+        sigma = k[C_NOISE]
+        if sigma > 0.0:
+            for j in range(N_SENSORS):
+                if scale[j] > 0.0:
+                    o[j] += sigma * scale[j] * _gauss(noise, b)
+        base = N_SENSORS
+    n_prev = int(k[C_NPREVIEW])
+    if n_prev > 0:
+        step = k[C_PREVIEW_D] / n_prev
+        for j in range(n_prev):
+            xa = pos[b, 0] + (j + 1) * step
+            o[base + j] = _track_at(road[b, 0], k[C_DX], xa)
+            o[base + n_prev + j] = _track_at(road[b, 1], k[C_DX], xa)
+
+
+@nb.njit(cache=True)
+def _step_one(
+    b,
+    state,
+    c_act,
+    pos,
+    wk,
+    cnt,
+    params,
+    opts,
+    k,
+    sos,
+    road,
+    action,
+    scratch,
+    stages,
+    out,
+    obs,
+    terms,
+    flags,
+    noise,
+    scale,
+):  # type: ignore[no-untyped-def]
+    n_sub = int(k[C_NSUB])
+    h = k[C_H]
+    cmin = k[C_CMIN]
+    span = k[C_CMAX] - cmin
+    c_cmd = scratch[b, 6, 0:4]
+    for i in range(4):
+        a = action[b, i]
+        if a > 1.0:
+            a = 1.0
+        elif a < -1.0:
+            a = -1.0
+        c_cmd[i] = cmin + 0.5 * (a + 1.0) * span
+    # Road heights at every RK4 stage time of this control step.
+    v = pos[b, 1]
+    st = stages[b]
+    for s in range(2 * n_sub + 1):
+        _wheel_heights(road[b], k[C_DX], pos[b, 0] + 0.5 * s * h * v, k[C_WHEELBASE], st[s])
+    vc.advance_one(state[b], c_act[b], params[b], opts, c_cmd, st, h, n_sub, scratch[b], out[b])
+    pos[b, 0] += n_sub * h * v
+    cnt[b, K_STEP] += 1
+    r = out[b]
+    p = params[b]
+    # Reward terms.
+    aw = sos_filter_sample(sos, wk, b, r[vc.OUT_HEAVE_ACC])
+    t = terms[b]
+    t[T_WEIGHTED_ACC] = aw
+    t[T_COMFORT] = k[C_W_COMFORT] * (aw / k[C_REF_COMFORT]) ** 2
+    t[T_ROLL] = k[C_W_ROLL] * (state[b, vc.STATE_ROLL] / k[C_REF_ROLL]) ** 2
+    tyre = 0.0
+    travel = 0.0
+    bump = 0.0
+    airborne = False
+    over = False
+    limit = opts[vc.O_LIMIT]
+    for i in range(4):
+        ft = r[vc.OUT_TYRE_FORCE + i]
+        f0 = p[vc.P_STATIC_LOAD + i]
+        tyre += (ft / f0) ** 2
+        d = r[vc.OUT_DEFLECTION + i]
+        travel += (d / limit) ** 2
+        if r[vc.OUT_BUMP_FORCE + i] != 0.0:
+            bump += 1.0
+        if ft <= -f0:
+            airborne = True
+        if abs(d) > limit + k[C_OVERTRAVEL]:
+            over = True
+    t[T_TYRE] = k[C_W_TYRE] * 0.25 * tyre / k[C_REF_TYRE] ** 2
+    t[T_TRAVEL] = k[C_W_TRAVEL] * 0.25 * travel / k[C_REF_TRAVEL] ** 2
+    t[T_BUMP] = k[C_W_BUMP] * bump
+    # Episode end.
+    if airborne:
+        cnt[b, K_AIRBORNE] += 1
+    else:
+        cnt[b, K_AIRBORNE] = 0
+    liftoff = cnt[b, K_AIRBORNE] >= k[C_LIFT_STEPS]
+    terminated = liftoff or over
+    flags[b, F_LIFTOFF] = liftoff
+    flags[b, F_OVERTRAVEL] = over
+    flags[b, F_TERMINATED] = terminated
+    flags[b, F_TRUNCATED] = (not terminated) and cnt[b, K_STEP] >= k[C_NSTEPS]
+    t[T_TERMINAL] = k[C_TERMINAL] * (k[C_NSTEPS] - cnt[b, K_STEP]) if terminated else 0.0
+    t[T_REWARD] = -(t[T_COMFORT] + t[T_ROLL] + t[T_TYRE] + t[T_TRAVEL] + t[T_BUMP] + t[T_TERMINAL])
+    _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale)
+
+
+@nb.njit(cache=True)
+def _step_serial(
+    state,
+    c_act,
+    pos,
+    wk,
+    cnt,
+    params,
+    opts,
+    k,
+    sos,
+    road,
+    action,
+    scratch,
+    stages,
+    out,
+    obs,
+    terms,
+    flags,
+    noise,
+    scale,
+):  # type: ignore[no-untyped-def]
+    for b in range(state.shape[0]):
+        _step_one(
+            b,
+            state,
+            c_act,
+            pos,
+            wk,
+            cnt,
+            params,
+            opts,
+            k,
+            sos,
+            road,
+            action,
+            scratch,
+            stages,
+            out,
+            obs,
+            terms,
+            flags,
+            noise,
+            scale,
+        )
+
+
+@nb.njit(cache=True, parallel=True)
+def _step_parallel(
+    state,
+    c_act,
+    pos,
+    wk,
+    cnt,
+    params,
+    opts,
+    k,
+    sos,
+    road,
+    action,
+    scratch,
+    stages,
+    out,
+    obs,
+    terms,
+    flags,
+    noise,
+    scale,
+):  # type: ignore[no-untyped-def]
+    for b in nb.prange(state.shape[0]):
+        _step_one(
+            b,
+            state,
+            c_act,
+            pos,
+            wk,
+            cnt,
+            params,
+            opts,
+            k,
+            sos,
+            road,
+            action,
+            scratch,
+            stages,
+            out,
+            obs,
+            terms,
+            flags,
+            noise,
+            scale,
+        )
+
+
+@nb.njit(cache=True)
+def _reset_observe(
+    idx, state, c_act, pos, wk, params, opts, k, road, static_gain, scratch, out, obs, noise, scale
+):  # type: ignore[no-untyped-def]
+    """Place each car of ``idx`` in static equilibrium on its road and observe it.
+
+    The static deflection under road offsets z_r is q = K^-1 [0; K_t] z_r
+    (``static_gain``, independent of the payload); the car starts at rest.
+    """
+    zr = np.empty(4)
+    for b in idx:
+        _wheel_heights(road[b], k[C_DX], pos[b, 0], k[C_WHEELBASE], zr)
+        for j in range(7):
+            acc = 0.0
+            for i in range(4):
+                acc += static_gain[j, i] * zr[i]
+            state[b, j] = acc
+        vc.outputs(state[b], c_act[b], params[b], opts, zr, scratch[b, 0], out[b])
+        _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale)
+
+
+# ======================================================================================
+# The batched core
+# ======================================================================================
+class RideCore:
+    """B RoadRide-v0 episodes in flat arrays, stepped by one compiled kernel.
+
+    Not a Gym env itself: :class:`roadenv.envs.RoadRideEnv`,
+    :class:`roadenv.envs.RoadRideVectorEnv` and :class:`roadenv.envs.RoadRideSB3VecEnv`
+    wrap it. After :meth:`reset` or :meth:`step` the public arrays hold the latest
+    values: ``obs`` (B, obs_dim) float32, ``terms`` (B, N_TERMS) (``terms[:, T_REWARD]``
+    is the reward), ``flags`` (B, N_FLAGS) and ``out`` (B, N_OUT) vehicle outputs.
+    """
+
+    def __init__(self, config: RideConfig, batch_size: int) -> None:
+        if batch_size < 1:
+            raise ValueError(f"batch_size must be an integer >= 1, got {batch_size!r}")
+        cfg = config
+        self.config = cfg
+        self.batch_size = b = int(batch_size)
+        self.obs_dim = (N_FULL if cfg.obs_mode == "full" else N_SENSORS) + 2 * cfg.preview_points
+        self.n_road = _road_samples(cfg.road_length, cfg.road_dx)
+        self._sos = np.ascontiguousarray(weighting_sos("k", cfg.control_hz))
+        n_sec = self._sos.shape[0]
+        if cfg.obs_mode == "full" and 2 * n_sec != 8:
+            raise RuntimeError("full observation layout assumes a 4-section Wk filter")
+        self._opts = vc.pack_options(cfg.model_options)
+        self._base_row = vc.param_row(cfg.vehicle)
+        self._k = self._constants()
+        self._scale = _SENSOR_SCALE.copy()
+        # Static deflection under road offsets: q = K^-1 [0; K_t] z_road (any payload).
+        kt = np.zeros((7, 4))
+        kt[3:, :] = np.diag(cfg.vehicle.tyre_stiffness)
+        self._static_gain = np.linalg.solve(stiffness_matrix(cfg.vehicle), kt)
+        self._synthesis = [
+            prepare_lr_synthesis(
+                RoadSpectrum.from_class(c),
+                cfg.coherence,
+                self.n_road,
+                cfg.road_dx,
+                cfg.compensate,
+                road_class=c,
+                track=cfg.vehicle.track,
+            )
+            for c in cfg.road_classes
+        ]
+        # Per-env arrays.
+        self.state = np.zeros((b, vc.N_STATE))
+        self.c_act = np.zeros((b, 4))
+        self.pos = np.zeros((b, 2))  # front-axle distance [m], speed [m/s]
+        self.wk = np.zeros((b, n_sec, 2))
+        self.counters = np.zeros((b, 2), dtype=np.int64)
+        self.params = np.tile(self._base_row, (b, 1))
+        self.road = np.zeros((b, 2, self.n_road), dtype=np.float32)
+        self.noise = np.ones(b, dtype=np.uint64)
+        self.road_class_index = np.zeros(b, dtype=np.int64)
+        self.payload = np.zeros(b)
+        self.out = np.zeros((b, vc.N_OUT))
+        self.obs = np.zeros((b, self.obs_dim), dtype=np.float32)
+        self.terms = np.zeros((b, N_TERMS))
+        self.flags = np.zeros((b, N_FLAGS), dtype=np.bool_)
+        self._scratch = vc.new_scratch(b)
+        self._stages = np.zeros((b, 2 * cfg.substeps + 1, 4))
+        self._action = np.zeros((b, 4))
+        self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(b)]
+
+    # ----------------------------------------------------------------------------------
+    def _constants(self) -> np.ndarray:
+        cfg = self.config
+        w = cfg.reward
+        k = np.zeros(N_CONST)
+        k[C_DT] = cfg.dt
+        k[C_H] = cfg.h
+        k[C_NSUB] = cfg.substeps
+        k[C_CMIN] = cfg.vehicle.c_min
+        k[C_CMAX] = cfg.vehicle.c_max
+        k[C_WHEELBASE] = cfg.vehicle.wheelbase
+        k[C_DX] = cfg.road_dx
+        k[C_W_COMFORT] = w.comfort
+        k[C_W_ROLL] = w.roll
+        k[C_W_TYRE] = w.tyre
+        k[C_W_TRAVEL] = w.travel
+        k[C_W_BUMP] = w.bump
+        k[C_REF_COMFORT] = w.comfort_ref
+        k[C_REF_ROLL] = w.roll_ref
+        k[C_REF_TYRE] = w.tyre_ref
+        k[C_REF_TRAVEL] = w.travel_ref
+        k[C_OVERTRAVEL] = cfg.overtravel
+        k[C_LIFT_STEPS] = max(1, int(round(cfg.liftoff_seconds * cfg.control_hz)))
+        k[C_NSTEPS] = cfg.n_steps
+        k[C_OBS_FULL] = 1.0 if cfg.obs_mode == "full" else 0.0
+        k[C_NPREVIEW] = cfg.preview_points
+        k[C_PREVIEW_D] = cfg.preview_distance
+        k[C_NOISE] = cfg.sensor_noise
+        k[C_TERMINAL] = TERMINAL_PENALTY_PER_STEP
+        return k
+
+    # ----------------------------------------------------------------------------------
+    def reset(self, indices: Sequence[int] | np.ndarray | None = None) -> None:
+        """Start new episodes in the given env slots (all by default).
+
+        Draws from ``self.rngs[i]`` in a fixed order: road class, speed, payload,
+        noise seed, then the road itself.
+        """
+        cfg = self.config
+        idx = np.arange(self.batch_size) if indices is None else np.asarray(indices, dtype=np.int64)
+        if idx.size == 0:
+            return
+        classes = cfg.road_classes
+        v_lo, v_hi = cfg.speed_range_kmh
+        m_lo, m_hi = cfg.payload_range_kg
+        for i in idx:
+            rng = self.rngs[i]
+            self.road_class_index[i] = rng.integers(len(classes)) if len(classes) > 1 else 0
+            self.pos[i, 1] = (rng.uniform(v_lo, v_hi) if v_hi > v_lo else v_lo) / 3.6
+            self.payload[i] = rng.uniform(m_lo, m_hi) if m_hi > m_lo else m_lo
+            self.noise[i] = np.uint64(rng.integers(1, 2**63))
+        for ci, synthesis in enumerate(self._synthesis):
+            group = idx[self.road_class_index[idx] == ci]
+            if group.size:
+                self.road[group] = synthesis.generate([self.rngs[i] for i in group], np.float32)
+        for i in idx:
+            if self.payload[i] != 0.0:
+                self.params[i] = vc.param_row(cfg.vehicle.with_payload(float(self.payload[i])))
+            else:
+                self.params[i] = self._base_row
+        self.pos[idx, 0] = 0.0
+        self.counters[idx] = 0
+        self.wk[idx] = 0.0
+        self.c_act[idx] = cfg.vehicle.passive_damping
+        self.flags[idx] = False
+        self.terms[idx] = 0.0
+        self.state[idx] = 0.0
+        _reset_observe(
+            idx, self.state, self.c_act, self.pos, self.wk, self.params, self._opts, self._k,
+            self.road, self._static_gain, self._scratch, self.out, self.obs, self.noise,
+            self._scale,
+        )  # fmt: skip
+
+    def step(self, actions: np.ndarray) -> None:
+        """Advance every env by one control step under ``actions`` (B, 4) in [-1, 1].
+
+        Values outside the box are clipped; NaN or infinite values raise ValueError.
+        """
+        a = np.asarray(actions)
+        if a.shape != (self.batch_size, 4):
+            a = a.reshape(self.batch_size, 4) if a.size == 4 * self.batch_size else a
+            if a.shape != (self.batch_size, 4):
+                raise ValueError(
+                    f"action must have shape ({self.batch_size}, 4) (one value per corner), got {np.shape(actions)}"
+                )
+        if not np.isfinite(a).all():
+            raise ValueError("action must be finite: NaN or infinite damper command given")
+        self._action[:] = a
+        fn = _step_parallel if self.batch_size >= vc.PARALLEL_MIN_BATCH else _step_serial
+        fn(
+            self.state, self.c_act, self.pos, self.wk, self.counters, self.params, self._opts,
+            self._k, self._sos, self.road, self._action, self._scratch, self._stages, self.out,
+            self.obs, self.terms, self.flags, self.noise, self._scale,
+        )  # fmt: skip
+
+    # ----------------------------------------------------------------------------------
+    @property
+    def reward(self) -> np.ndarray:
+        return self.terms[:, T_REWARD]
+
+    @property
+    def terminated(self) -> np.ndarray:
+        return self.flags[:, F_TERMINATED]
+
+    @property
+    def truncated(self) -> np.ndarray:
+        return self.flags[:, F_TRUNCATED]
+
+    def damping(self) -> np.ndarray:
+        """Actual damper coefficients (B, 4) [N s/m]."""
+        return self.c_act
+
+    def action_to_damping(self, action: np.ndarray) -> np.ndarray:
+        """The coefficient [N s/m] a normalised action in [-1, 1] commands."""
+        v = self.config.vehicle
+        return v.c_min + 0.5 * (np.clip(action, -1.0, 1.0) + 1.0) * (v.c_max - v.c_min)
+
+    def damping_to_action(self, damping: np.ndarray) -> np.ndarray:
+        """The normalised action that commands ``damping`` [N s/m] (clipped to the range)."""
+        v = self.config.vehicle
+        span = v.c_max - v.c_min
+        if span <= 0:
+            return np.zeros_like(np.asarray(damping, dtype=float))
+        return np.clip(2.0 * (np.asarray(damping, dtype=float) - v.c_min) / span - 1.0, -1.0, 1.0)
+
+
+def _road_samples(length: float, dx: float) -> int:
+    """Samples of a periodic road of at least ``length`` metres, a fast FFT size."""
+    from scipy.fft import next_fast_len
+
+    return int(next_fast_len(int(math.ceil(length / dx)), real=True))

@@ -1,0 +1,165 @@
+"""RoadRide-v0, the single environment: :class:`RideCore` with a batch of one."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from roadenv.envs import _common
+from roadenv.envs import core as ec
+from roadenv.envs.config import RideConfig, make_config
+from roadenv.envs.core import RideCore
+
+
+class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
+    """
+    ## Description
+
+    Semi-active ride control of a passenger car. The seed paper's 7-DOF full-vehicle
+    model (Feng et al. 2013, section 7, Table 1: heave, pitch and roll of the body and
+    four wheels) drives at constant speed over a fresh four-wheel ISO 8608 random
+    road each episode, built by inverse FFT with the rear wheels on the front
+    profile one wheelbase later, left and right tied by Ammon's coherence, and the
+    paper's frequency compensation (eq. 20) so that all four tracks keep the ISO
+    spectrum. The agent sets the four damper coefficients every control step.
+    Default condition: ISO class C at 70 km/h, the paper's.
+
+    ## Action Space
+
+    `Box(-1, 1, (4,), float32)`: one command per damper, order FL, FR, RL, RR, mapped
+    linearly to a coefficient in [c_min, c_max] = [300, 5000] N s/m
+    (`c = c_min + (a + 1) / 2 (c_max - c_min)`; a = -0.22 is about the nominal passive
+    front damping). Values outside the box are clipped; NaN or infinite values
+    raise `ValueError`. The damper follows its command through a first-order lag
+    (`damper_lag`, 15 ms).
+
+    ## Observation Space
+
+    `obs_mode="sensors"` (default): what a production semi-active car measures,
+    float32, 22 entries:
+
+    | index | name | unit | source on a real car |
+    |---|---|---|---|
+    | 0-3 | body_acc_FL..RR | m/s^2 | body accelerometers above each wheel |
+    | 4-7 | body_vel_FL..RR | m/s | the same, integrated (the controller's estimate) |
+    | 8-11 | deflection_FL..RR | m | ride-height sensors, + in extension |
+    | 12-15 | deflection_rate_FL..RR | m/s | differentiated ride height |
+    | 16 | pitch_rate | rad/s | gyro |
+    | 17 | roll_rate | rad/s | gyro |
+    | 18-21 | damping_FL..RR | 1 | damper state, normalised to [-1, 1] like the action |
+
+    `obs_mode="full"`: the whole state, 30 entries: body heave, pitch, roll, the four
+    wheel heights and all seven rates (the 14 states of the model, from static
+    equilibrium), the road height under each wheel, the normalised damper state,
+    and the 8 states of the ISO 2631 comfort filter (the reward's memory).
+
+    With `preview_points=N > 0`, 2N entries follow: road heights ahead of the left
+    then the right front wheel, at `preview_distance * (j + 1) / N` metres, as a
+    camera-equipped car sees. `sensor_noise=s` adds Gaussian noise of standard
+    deviation s times a channel scale (1 m/s^2, 0.1 m/s, 0.01 m, 0.1 m/s,
+    0.02 rad/s; none on the damper state) to the sensors.
+
+    ## Rewards
+
+    `reward = -(comfort + roll + tyre + travel + bump + terminal)` with
+
+    | term | definition (per step) | default weight |
+    |---|---|---|
+    | comfort | w (a_w / 0.38 m/s^2)^2, a_w the ISO 2631-1 Wk-weighted heave acceleration at the c.o.g., through a causal filter | 0.5 |
+    | roll | w (roll / 1.6e-3 rad)^2 | 0.1 |
+    | tyre | w mean_i (F_dyn,i / F_static,i)^2 / 0.17^2, dynamic over static tyre load | 0.3 |
+    | travel | w mean_i (d_i / travel_limit)^2 / 0.13^2, suspension deflection | 0.1 |
+    | bump | w per wheel on a bump stop | 1.0 |
+    | terminal | 3 per remaining step, on a terminating step only | - |
+
+    The references are the RMS values of nominal passive dampers at the default
+    condition, so passive dampers score about -1 per step there. Weights and
+    references are fields of `RewardWeights` (`reward=` option). Every term, with
+    its coefficient applied, is in `info` (`reward_comfort`, ...), with the raw
+    signals for episode ride metrics: `weighted_acc`, `body_acc`, `pitch`, `roll`,
+    `tire_force` (4), `deflection` (4), `bump_force` (4), `damper_energy` (J this
+    step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`, `road_class`.
+
+    ## Starting State
+
+    At rest in static equilibrium on the road under the wheels, front axle at x = 0;
+    dampers at their nominal passive coefficients; comfort filter at zero.
+
+    ## Episode End
+
+    Truncation at `episode_seconds` (10 s = 1,000 steps at 100 Hz). Termination on
+    a physical failure only: a wheel airborne (dynamic tyre load at or below minus
+    the static load) for `liftoff_seconds` (0.2 s) in a row, or a suspension
+    deflection more than `overtravel` (0.05 m) past the bump stop. Neither happens
+    with passive dampers at the default condition.
+
+    ## Arguments
+
+    `gym.make("RoadRide-v0", **options)` with any field of
+    :class:`roadenv.envs.RideConfig` (an unknown name is a `TypeError`), e.g.
+    `road_class="D"` or `("B", "C", "D")` (drawn per episode), `speed_kmh=70` or
+    `(40, 100)`, `coherence="ammon" | "none" | "full"`, `compensate=True`,
+    `payload_kg=(0, 300)`, `tyre="unilateral" | "linear"`, `bump_stops=True`,
+    `damper_lag=0.015`, `sensor_noise=0.0`, `obs_mode="sensors" | "full"`,
+    `preview_points=0`, `episode_seconds=10`, `control_hz=100`, `substeps=2`
+    (RK4 physics at 200 Hz), `reward=RewardWeights(...)` or a dict of its fields,
+    `vehicle=VehicleParams(...)` or a dict. `render_mode="rgb_array"` draws a side
+    and a rear view of the car over the road with the four coefficients.
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        config: RideConfig | None = None,
+        **options: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.config = make_config(config, **options)
+        self.render_mode = render_mode
+        self.core = RideCore(self.config, 1)
+        self.action_space = _common.action_space()
+        self.observation_space = _common.observation_space(self.config)
+        self.observation_names = _common.observation_names(self.config)
+        self._renderer: Any = None
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self.core.rngs[0] = self.np_random
+        self.core.reset()
+        return self.core.obs[0].copy(), _common.info_row(self.core, 0)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        self.core.step(np.asarray(action, dtype=np.float64).reshape(1, -1))
+        core = self.core
+        return (
+            core.obs[0].copy(),
+            float(core.terms[0, ec.T_REWARD]),
+            bool(core.flags[0, ec.F_TERMINATED]),
+            bool(core.flags[0, ec.F_TRUNCATED]),
+            _common.info_row(core, 0),
+        )
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            from roadenv.envs.render import RideRenderer
+
+            self._renderer = RideRenderer(self.config)
+        return self._renderer.draw(self.core, 0)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
