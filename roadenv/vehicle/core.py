@@ -201,7 +201,8 @@ def advance_one(x, c_act, p, o, c_cmd, road, h, n_sub, scratch, out):  # type: i
         zm = road[2 * s + 1]
         z1 = road[2 * s + 2]
         for i in range(4):
-            c0[i] = c_act[i]
+            # With a lag the coefficient is continuous; without one it jumps to the command.
+            c0[i] = c_act[i] if tau > 0.0 else c_cmd[i]
         _lagged(c0, c_cmd, dec_half, c_mid)
         _lagged(c0, c_cmd, dec_full, c_end)
         p1 = derivative(x, p, c0, z0, o, k1)

@@ -1,12 +1,11 @@
-"""Known defects of roadenv/vehicle/core.py (owned by the lead), pinned as strict xfails.
+"""Regression tests for a fixed defect of roadenv/vehicle/core.py: without a damper lag the
 
-Remove the marker when the core is fixed; the test then guards the fix.
+coefficient must jump to the new command at the first RK4 stage of each advance.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from roadenv.vehicle import core
 from roadenv.vehicle.params import ModelOptions, VehicleParams
@@ -40,7 +39,6 @@ def _run(n_sub: int) -> np.ndarray:
     return xs
 
 
-@pytest.mark.xfail(strict=True, reason=NO_LAG_FIRST_STAGE)
 def test_switching_commands_without_lag_converge_at_fourth_order() -> None:
     ref = _run(128)
     errs = [
@@ -52,7 +50,6 @@ def test_switching_commands_without_lag_converge_at_fourth_order() -> None:
         assert 10.0 < coarse / fine < 22.0, errs  # measured ~2
 
 
-@pytest.mark.xfail(strict=True, reason=NO_LAG_FIRST_STAGE)
 def test_switching_commands_without_lag_damper_energy_balance() -> None:
     errs = []
     for n_sub in (2, 4):
