@@ -98,12 +98,12 @@ def _digital_gain(kind: str, fs: float, f: np.ndarray) -> np.ndarray:
     return np.abs(h)
 
 
-@pytest.mark.parametrize("kind", ["k", "d"])
-@pytest.mark.parametrize("fs", FS_LIST + [250.0, 16.0, 1e4])
+@pytest.mark.parametrize(
+    "kind, fs",
+    [(k, fs) for k in "kd" for fs in FS_LIST + [250.0, 1e4]] + [("d", 16.0)],
+)
 def test_digital_is_prewarped_bilinear_section_by_section(kind: str, fs: float) -> None:
     """H_d(e^{j w T}) = prod_i H_i(j W_i) with W_i = w_i tan(w T/2) / tan(w_i T/2)."""
-    if fs < comfort.min_sampling_rate(kind):
-        pytest.skip("below the minimum rate of this weighting")
     f = np.geomspace(0.1, 0.49 * fs, 400)  # sosfreqz loses digits below ~1e-4 fs
     _, hd = signal.sosfreqz(comfort.weighting_sos(kind, fs), worN=f, fs=fs)
     want = np.ones_like(f, dtype=complex)
