@@ -40,10 +40,10 @@ class RewardWeights:
     tyre: float = 0.3  # dynamic tyre load relative to the static load, mean of 4
     travel: float = 0.1  # suspension deflection relative to the travel limit, mean of 4
     bump: float = 1.0  # per wheel on a bump stop, per step (a penalty, not normalised)
-    comfort_ref: float = 0.38  # m/s^2, Wk-weighted RMS of passive at C, 70 km/h
-    roll_ref: float = 1.6e-3  # rad
-    tyre_ref: float = 0.17  # dynamic / static tyre load, RMS
-    travel_ref: float = 0.13  # deflection / travel limit, RMS
+    comfort_ref: float = 0.556  # m/s^2, Wk-weighted RMS of passive at C, 70 km/h
+    roll_ref: float = 2.03e-3  # rad
+    tyre_ref: float = 0.166  # dynamic / static tyre load, RMS
+    travel_ref: float = 0.107  # deflection / travel limit, RMS
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

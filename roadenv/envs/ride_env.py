@@ -67,10 +67,10 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
 
     | term | definition (per step) | default weight |
     |---|---|---|
-    | comfort | w (a_w / 0.38 m/s^2)^2, a_w the ISO 2631-1 Wk-weighted heave acceleration at the c.o.g., through a causal filter | 0.5 |
-    | roll | w (roll / 1.6e-3 rad)^2 | 0.1 |
-    | tyre | w mean_i (F_dyn,i / F_static,i)^2 / 0.17^2, dynamic over static tyre load | 0.3 |
-    | travel | w mean_i (d_i / travel_limit)^2 / 0.13^2, suspension deflection | 0.1 |
+    | comfort | w (a_w / 0.556 m/s^2)^2, a_w the ISO 2631-1 Wk-weighted heave acceleration at the c.o.g., through a causal filter | 0.5 |
+    | roll | w (roll / 2.03e-3 rad)^2 | 0.1 |
+    | tyre | w mean_i (F_dyn,i / F_static,i)^2 / 0.166^2, dynamic over static tyre load | 0.3 |
+    | travel | w mean_i (d_i / travel_limit)^2 / 0.107^2, suspension deflection | 0.1 |
     | bump | w per wheel on a bump stop | 1.0 |
     | terminal | 3 per remaining step, on a terminating step only | - |
 
