@@ -8,7 +8,6 @@ import numpy as np
 from gymnasium import spaces
 
 from roadenv.envs import core as ec
-from roadenv.envs.config import RideConfig
 from roadenv.vehicle import core as vc
 
 
@@ -17,9 +16,10 @@ def action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
 
 
-def observation_space(cfg: RideConfig) -> spaces.Box:
+def observation_space(core: ec.RideCore) -> spaces.Box:
     """float32 Box; the damper-state entries are bounded to [-1, 1], the rest unbounded."""
-    n = (ec.N_FULL if cfg.obs_mode == "full" else ec.N_SENSORS) + 2 * cfg.preview_points
+    cfg = core.config
+    n = core.obs_dim
     low = np.full(n, -np.inf, dtype=np.float32)
     high = np.full(n, np.inf, dtype=np.float32)
     first = ec.FULL_DAMPING if cfg.obs_mode == "full" else ec.OBS_DAMPING
@@ -28,13 +28,9 @@ def observation_space(cfg: RideConfig) -> spaces.Box:
     return spaces.Box(low, high, dtype=np.float32)
 
 
-def observation_names(cfg: RideConfig) -> tuple[str, ...]:
+def observation_names(core: ec.RideCore) -> tuple[str, ...]:
     """Name of every observation entry, in order."""
-    base = ec.FULL_CHANNELS if cfg.obs_mode == "full" else ec.SENSOR_CHANNELS
-    names = [n for n, _, _ in base]
-    k = cfg.preview_points
-    names += [f"preview_left_{j}" for j in range(k)] + [f"preview_right_{j}" for j in range(k)]
-    return tuple(names)
+    return tuple(name for name, _, _ in core.channels)
 
 
 #: Info entries: name -> (source array attribute, column or slice). Scalars per env

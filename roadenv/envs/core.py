@@ -99,8 +99,10 @@ SENSOR_CHANNELS: tuple[tuple[str, str, float], ...] = (
 )
 """(name, unit, noise scale) of each ``sensors`` entry; noise std = sensor_noise * scale."""
 
-#: The ``full`` observation: the whole state of the episode.
-FULL_CHANNELS: tuple[tuple[str, str, float], ...] = (
+#: The ``full`` observation: the whole state of the episode. The comfort filter's states
+#: follow (two per second-order section of the Wk design at the control rate: 6 at
+#: 100 Hz, 8 from 250 Hz, see :func:`full_channels`).
+FULL_BASE_CHANNELS: tuple[tuple[str, str, float], ...] = (
     ("heave", "m", 0.0),
     ("pitch", "rad", 0.0),
     ("roll", "rad", 0.0),
@@ -111,10 +113,18 @@ FULL_CHANNELS: tuple[tuple[str, str, float], ...] = (
     *((f"wheel_rate_{c}", "m/s", 0.0) for c in _C4),
     *((f"road_{c}", "m", 0.0) for c in _C4),
     *((f"damping_{c}", "1", 0.0) for c in _C4),
-    *((f"comfort_filter_{k}", "m/s^2", 0.0) for k in range(8)),
 )
+
+
+def full_channels(n_filter_states: int) -> tuple[tuple[str, str, float], ...]:
+    """The ``full`` observation's channels for a comfort filter of that many states."""
+    return FULL_BASE_CHANNELS + tuple(
+        (f"comfort_filter_{k}", "m/s^2", 0.0) for k in range(n_filter_states)
+    )
+
+
 N_SENSORS = len(SENSOR_CHANNELS)
-N_FULL = len(FULL_CHANNELS)
+N_FULL_BASE = len(FULL_BASE_CHANNELS)
 OBS_BODY_ACC, OBS_BODY_VEL, OBS_DEFLECTION, OBS_DEFLECTION_RATE = 0, 4, 8, 12
 OBS_PITCH_RATE, OBS_ROLL_RATE, OBS_DAMPING = 16, 17, 18
 FULL_STATE, FULL_ROAD, FULL_DAMPING, FULL_FILTER = 0, 14, 18, 22
@@ -180,7 +190,7 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
         for j in range(nsec):
             o[FULL_FILTER + 2 * j] = wk[b, j, 0]
             o[FULL_FILTER + 2 * j + 1] = wk[b, j, 1]
-        base = N_FULL
+        base = N_FULL_BASE + 2 * nsec
     else:
         for i in range(4):
             o[OBS_BODY_ACC + i] = r[vc.OUT_CORNER_ACC + i]
@@ -427,12 +437,17 @@ class RideCore:
         cfg = config
         self.config = cfg
         self.batch_size = b = int(batch_size)
-        self.obs_dim = (N_FULL if cfg.obs_mode == "full" else N_SENSORS) + 2 * cfg.preview_points
-        self.n_road = _road_samples(cfg.road_length, cfg.road_dx)
         self._sos = np.ascontiguousarray(weighting_sos("k", cfg.control_hz))
         n_sec = self._sos.shape[0]
-        if cfg.obs_mode == "full" and 2 * n_sec != 8:
-            raise RuntimeError("full observation layout assumes a 4-section Wk filter")
+        self.channels = (
+            full_channels(2 * n_sec) if cfg.obs_mode == "full" else SENSOR_CHANNELS
+        ) + tuple(
+            (f"preview_{side}_{j}", "m", 0.0)
+            for side in ("left", "right")
+            for j in range(cfg.preview_points)
+        )
+        self.obs_dim = len(self.channels)
+        self.n_road = _road_samples(cfg.road_length, cfg.road_dx)
         self._opts = vc.pack_options(cfg.model_options)
         self._base_row = vc.param_row(cfg.vehicle)
         self._k = self._constants()

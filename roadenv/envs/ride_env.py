@@ -50,10 +50,13 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     | 17 | roll_rate | rad/s | gyro |
     | 18-21 | damping_FL..RR | 1 | damper state, normalised to [-1, 1] like the action |
 
-    `obs_mode="full"`: the whole state, 30 entries: body heave, pitch, roll, the four
-    wheel heights and all seven rates (the 14 states of the model, from static
-    equilibrium), the road height under each wheel, the normalised damper state,
-    and the 8 states of the ISO 2631 comfort filter (the reward's memory).
+    `obs_mode="full"`: the whole state, 28 entries at 100 Hz: body heave, pitch,
+    roll, the four wheel heights and all seven rates (indices 0-13, the 14 states of
+    the model, from static equilibrium), the road height under each wheel (14-17),
+    the normalised damper state (18-21), and the states of the ISO 2631 comfort
+    filter, the reward's memory (22-27: two per filter section; 8 from a 250 Hz
+    control rate, where the filter keeps its 100 Hz band limit).
+    `env.unwrapped.observation_names` names every entry.
 
     With `preview_points=N > 0`, 2N entries follow: road heights ahead of the left
     then the right front wheel, at `preview_distance * (j + 1) / N` metres, as a
@@ -67,7 +70,7 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
 
     | term | definition (per step) | default weight |
     |---|---|---|
-    | comfort | w (a_w / 0.556 m/s^2)^2, a_w the ISO 2631-1 Wk-weighted heave acceleration at the c.o.g., through a causal filter | 0.5 |
+    | comfort | w (a_w / 0.556 m/s^2)^2, a_w the ISO 2631-1 Wk-weighted heave acceleration at the c.o.g., through a causal filter at the control rate (within 2 % of Wk up to 15 Hz at 100 Hz) | 0.5 |
     | roll | w (roll / 2.03e-3 rad)^2 | 0.1 |
     | tyre | w mean_i (F_dyn,i / F_static,i)^2 / 0.166^2, dynamic over static tyre load | 0.3 |
     | travel | w mean_i (d_i / travel_limit)^2 / 0.107^2, suspension deflection | 0.1 |
@@ -127,8 +130,8 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         self.core = RideCore(self.config, 1)
         self.action_space = _common.action_space()
-        self.observation_space = _common.observation_space(self.config)
-        self.observation_names = _common.observation_names(self.config)
+        self.observation_space = _common.observation_space(self.core)
+        self.observation_names = _common.observation_names(self.core)
         self._renderer: Any = None
 
     def reset(

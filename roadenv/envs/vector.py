@@ -51,10 +51,10 @@ class RoadRideVectorEnv(VectorEnv):
         self.render_mode = render_mode
         self.core = RideCore(self.config, self.num_envs)
         self.single_action_space = _common.action_space()
-        self.single_observation_space = _common.observation_space(self.config)
+        self.single_observation_space = _common.observation_space(self.core)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.observation_names = _common.observation_names(self.config)
+        self.observation_names = _common.observation_names(self.core)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._renderer: Any = None
 
