@@ -18,6 +18,7 @@ from collections.abc import Sequence
 COMMAND_MODULES: tuple[str, ...] = (
     "roadenv.cli.road",
     "roadenv.cli.plot_road",
+    "roadenv.cli.simulate",
 )
 
 

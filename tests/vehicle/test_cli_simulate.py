@@ -1,0 +1,103 @@
+"""``roadenv simulate``: files written, metrics, one-line errors with nothing written."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from roadenv.cli.main import main
+from roadenv.road.generate import generate_profile
+from roadenv.road.io import load_road, save_profile
+from roadenv.vehicle.params import VehicleParams
+from roadenv.vehicle.simulate import ride_metrics, simulate
+
+
+@pytest.fixture(scope="module")
+def road_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("road") / "road.npz"
+    save_profile(path, generate_profile(3, "C", 70.0, 4.0, 500.0))
+    return path
+
+
+def test_simulate_writes_response_and_metrics(road_file: Path, tmp_path: Path, capsys) -> None:
+    out, js = tmp_path / "resp.npz", tmp_path / "metrics.json"
+    code = main(
+        ["simulate", "--road", str(road_file), "--damping", "2300,2300,2400,2400",
+         "--out", str(out), "--json", str(js)]
+    )  # fmt: skip
+    assert code == 0 and "wrote" in capsys.readouterr().out
+    profile = load_road(road_file)
+    n = profile.n_samples
+    with np.load(out) as z:
+        assert z["t"].shape == z["body_acc"].shape == z["pitch"].shape == z["roll"].shape == (n,)
+        assert z["tire_force"].shape == z["deflection"].shape == (4, n)
+        ref = simulate(profile, VehicleParams().passive_damping)
+        np.testing.assert_array_equal(z["body_acc"], ref.body_acc)
+        np.testing.assert_array_equal(z["tire_force"], ref.tire_force)
+    metrics = json.loads(js.read_text())
+    expected = ride_metrics(ref)
+    for key in ("body_acc_rms", "body_acc_weighted_rms", "vdv", "pitch_rms", "roll_rms"):
+        assert metrics[key] == pytest.approx(expected[key], rel=1e-12)
+    assert len(metrics["tire_force_rms"]) == len(metrics["deflection_rms"]) == 4
+    assert metrics["damping"] == [2300.0, 2300.0, 2400.0, 2400.0]
+    assert not list(tmp_path.glob(".*tmp*"))  # no temporary left behind
+
+
+def test_simulate_measured_profile_needs_speed(tmp_path: Path) -> None:
+    x = np.arange(0.0, 60.0, 0.05)
+    z = 0.005 * np.sin(2 * np.pi * x / 7.0)
+    csv = tmp_path / "measured.csv"
+    np.savetxt(csv, np.column_stack([x, z, -z]), delimiter=",", header="x,z_left,z_right",
+               comments="")  # fmt: skip
+    out = tmp_path / "resp.npz"
+    assert main(["simulate", "--road", str(csv), "--damping", "2000", "--out", str(out)]) == 2
+    assert not out.exists()
+    args = ["simulate", "--road", str(csv), "--damping", "2000", "--speed-kmh", "36"]
+    assert main([*args, "--tyre", "unilateral", "--out", str(out)]) == 0
+    with np.load(out) as r:
+        assert np.abs(r["roll"]).max() > 0  # left against right: roll
+        assert np.abs(r["body_acc"][200:]).max() < 1e-6 * np.abs(r["roll"]).max() + 1e-9
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"--damping": "-5"}, "damping"),
+        ({"--damping": "1,2,3"}, "damping"),
+        ({"--damping": "soft"}, "damping"),
+        ({"--damping": "nan"}, "damping"),
+        ({"--out": "resp.txt"}, "--out"),
+        ({"--json": "m.txt"}, "--json"),
+        ({"--road": "missing.npz"}, "no such road file"),
+        ({"--road": "road.txt"}, "path must end"),
+        ({"--skip": "-1"}, "skip"),
+        ({"--skip": "100"}, "skip"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_nothing_written(
+    road_file: Path, tmp_path: Path, capsys, change: dict[str, str], message: str
+) -> None:
+    opts = {"--road": str(road_file), "--damping": "2000", "--out": "resp.npz",
+            "--json": "m.json"}  # fmt: skip
+    opts.update(change)
+    for key in ("--out", "--json", "--road"):
+        if not Path(opts[key]).is_absolute():
+            opts[key] = str(tmp_path / opts[key])
+    argv = ["simulate"] + [item for kv in opts.items() for item in kv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and message in err and err.startswith("roadenv simulate: error")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_road_content_is_rejected(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,x,FL,FR,RL,RR\n0,0,0,0,0,0\n0.1,1,nan,0,0,0\n0.2,2,0,0,0,0\n")
+    out = tmp_path / "r.npz"
+    assert main(["simulate", "--road", str(bad), "--damping", "1000", "--out", str(out)]) == 2
+    bad.write_text("t,x,FL,FR,RL,RR\n0,0,0,0,0,0\n0.2,1,0,0,0,0\n0.1,2,0,0,0,0\n")
+    assert main(["simulate", "--road", str(bad), "--damping", "1000", "--out", str(out)]) == 2
+    assert not out.exists()
