@@ -19,6 +19,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "roadenv.cli.road",
     "roadenv.cli.plot_road",
     "roadenv.cli.simulate",
+    "roadenv.cli.table2",
 )
 
 
