@@ -277,8 +277,13 @@ def write_road_figures(
     seed: int = 0,
     road_class: str = "C",
     speed_kmh: float = 70.0,
+    duration: float = 1200.0,
 ) -> list[Path]:
-    """Write every road figure into ``out_dir`` (created if needed); return the paths."""
+    """Write every road figure into ``out_dir`` (created if needed); return the paths.
+
+    ``duration`` [s] is the length of the signals behind the spectra (long, so the
+    Welch estimates average well); the time plots show the first 5 s.
+    """
     road_class = check_choice("road_class", road_class, ISO_CLASSES)
     speed_kmh = check_positive("speed_kmh", speed_kmh)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
@@ -286,7 +291,8 @@ def write_road_figures(
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"out must be a directory, got the file {str(out)!r}")
-    case = RoadFigureCase(road_class=road_class, speed_kmh=speed_kmh, seed=seed)
+    duration = check_positive("duration", duration)
+    case = RoadFigureCase(road_class=road_class, speed_kmh=speed_kmh, seed=seed, duration=duration)
     comp = case.profile("ammon", True)
     uncomp = case.profile("ammon", False)
     coh0 = case.profile("none", True)

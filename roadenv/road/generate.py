@@ -32,8 +32,14 @@ expectation), as in the paper.
 
 Front / rear (eqs. 10, 14-17). The rear wheels run in the front wheels' tracks one
 wheelbase L later: RL(x) = FL(x - L), RR(x) = FR(x - L), i.e. a delay tau = L / V in
-time (eq. 10). We apply the delay in distance by interpolating the spatial track,
-which is eqs. (15) and (17) without tying the road to one speed.
+time (eq. 10). We apply the delay in distance, so the road is not tied to one speed.
+For a periodic (generated) road the delayed tracks are built once on the grid by the
+exact band-limited shift of eqs. (15) and (17), Q2 = Q1 e^{-j 2 pi n_k L}; the heights
+at any x are then linear interpolation of the front and the delayed tracks, exact at
+grid points whatever L / dx is (``rear_delay="fourier"``). For a measured road the
+rear heights are linear interpolation of the track at x - L (``rear_delay="linear"``;
+linear interpolation between samples attenuates the top of the band slightly: at
+n dx = 0.14 and a half-sample offset, about -0.9 dB).
 
 Batched generation. :func:`generate_lr_tracks_batch` gives every environment its own
 ``numpy.random.Generator``; it draws each generator's phases in the same order as the
@@ -44,6 +50,7 @@ one generator, so row b equals the single-road result bitwise.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -575,6 +582,9 @@ class FourWheelRoad:
         target_n: spatial frequencies of the target [cycles/m] (None for measured roads).
         target_psd: target ISO Gd at ``target_n`` [m^3].
         target_coherence: target left/right coherence at ``target_n``.
+        rear_delay: ``"fourier"`` (exact band-limited shift by L on the grid, eqs.
+            15/17; periodic roads only), ``"linear"`` (interpolate the track at x - L)
+            or ``"auto"`` (fourier if periodic, else linear).
     """
 
     left: NDArray[np.float64]
@@ -587,6 +597,7 @@ class FourWheelRoad:
     target_n: NDArray[np.float64] | None = None
     target_psd: NDArray[np.float64] | None = None
     target_coherence: NDArray[np.float64] | None = None
+    rear_delay: str = "auto"
 
     def __post_init__(self) -> None:
         left = check_finite_array("left", self.left)
@@ -601,6 +612,12 @@ class FourWheelRoad:
         if not isinstance(self.periodic, (bool, np.bool_)):
             raise ValueError(f"periodic must be True or False, got {self.periodic!r}")
         x0 = float(check_finite_array("x0", self.x0))
+        mode = check_choice("rear_delay", self.rear_delay, ("auto", "fourier", "linear"))
+        if mode == "auto":
+            mode = "fourier" if self.periodic else "linear"
+        if mode == "fourier" and not self.periodic:
+            raise ValueError('rear_delay must be "linear" for a non-periodic (measured) road')
+        object.__setattr__(self, "rear_delay", mode)
         tn, tp, tc = _check_targets(self.target_n, self.target_psd, self.target_coherence)
         object.__setattr__(self, "left", _readonly(left))
         object.__setattr__(self, "right", _readonly(right))
@@ -630,6 +647,27 @@ class FourWheelRoad:
         """Period N dx [m] of a periodic road (also given for measured ones)."""
         return self.dx * self.n_samples
 
+    @functools.cached_property
+    def delayed_tracks(self) -> NDArray[np.float64]:
+        """Left and right tracks delayed by one wheelbase on the grid, (2, N) [m].
+
+        Row 0 is z_L(x_i - L), row 1 z_R(x_i - L): the exact band-limited shift
+        Q e^{-j 2 pi n_k L} (eqs. 15, 17) for ``rear_delay="fourier"``, linear
+        interpolation otherwise (clamped at the first sample for a measured road).
+        """
+        if self.rear_delay == "fourier":
+            n_k = rfft_frequencies(self.n_samples, self.dx)
+            spec = scipy.fft.rfft(np.stack([self.left, self.right]), axis=-1, workers=-1)
+            spec *= np.exp(-2j * math.pi * n_k * self.wheelbase)  # eqs. (15), (17)
+            out = scipy.fft.irfft(spec, n=self.n_samples, axis=-1, workers=-1)
+        else:
+            xr = self.x - self.wheelbase
+            if not self.periodic:
+                xr = np.maximum(xr, self.x0)
+            out = np.stack([self._interp(xr, self.left), self._interp(xr, self.right)])
+        out.setflags(write=False)
+        return out
+
     def _interp(self, xq: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
         grid = self.x
         if self.periodic:
@@ -640,7 +678,8 @@ class FourWheelRoad:
         """Heights under the four wheels (4, len) [m], order FL, FR, RL, RR.
 
         FL = z_L(x), FR = z_R(x), RL = z_L(x - L), RR = z_R(x - L) (eqs. 15-17 in
-        distance), by linear interpolation on the grid; periodic roads wrap.
+        distance), by linear interpolation on the grid (of the delayed tracks for the
+        rear wheels, see :attr:`delayed_tracks`); periodic roads wrap.
 
         Args:
             x_front: front-axle distance(s) [m].
@@ -658,12 +697,17 @@ class FourWheelRoad:
                 )
             xr = np.maximum(xr, self.x0)
             xf = np.minimum(xf, hi)
+        if self.rear_delay == "fourier":
+            rear = self.delayed_tracks
+            rl, rr = self._interp(xf, rear[0]), self._interp(xf, rear[1])
+        else:
+            rl, rr = self._interp(xr, self.left), self._interp(xr, self.right)
         out = np.stack(
             [
                 self._interp(xf, self.left),  # FL
                 self._interp(xf, self.right),  # FR
-                self._interp(xr, self.left),  # RL, eq. (15)
-                self._interp(xr, self.right),  # RR, eq. (17)
+                rl,  # RL, eq. (15)
+                rr,  # RR, eq. (17)
             ]
         )
         return out.reshape((4, *shape))
