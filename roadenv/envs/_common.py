@@ -16,16 +16,22 @@ def action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
 
 
+#: Observation bounds by unit: a physical envelope no car on any ISO road leaves
+#: (Gymnasium warns on infinite bounds); the damper state is exactly [-1, 1].
+UNIT_BOUNDS: dict[str, float] = {
+    "m/s^2": 1000.0,
+    "m/s": 50.0,
+    "m": 10.0,
+    "rad": float(np.pi),
+    "rad/s": 50.0,
+    "1": 1.0,
+}
+
+
 def observation_space(core: ec.RideCore) -> spaces.Box:
-    """float32 Box; the damper-state entries are bounded to [-1, 1], the rest unbounded."""
-    cfg = core.config
-    n = core.obs_dim
-    low = np.full(n, -np.inf, dtype=np.float32)
-    high = np.full(n, np.inf, dtype=np.float32)
-    first = ec.FULL_DAMPING if cfg.obs_mode == "full" else ec.OBS_DAMPING
-    low[first : first + 4] = -1.0
-    high[first : first + 4] = 1.0
-    return spaces.Box(low, high, dtype=np.float32)
+    """float32 Box with the bounds of :data:`UNIT_BOUNDS` per channel."""
+    high = np.array([UNIT_BOUNDS[unit] for _, unit, _ in core.channels], dtype=np.float32)
+    return spaces.Box(-high, high, dtype=np.float32)
 
 
 def observation_names(core: ec.RideCore) -> tuple[str, ...]:

@@ -22,6 +22,7 @@ from roadenv.vehicle.params import ModelOptions, VehicleParams
 ROAD_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
 OBS_MODES = ("sensors", "full")
 COHERENCE_MODELS = ("ammon", "none", "full")
+MIN_ROAD_LENGTH = 100.0  # m, > 1 / n_min of the ISO band (90.9 m)
 
 
 @dataclass(frozen=True)
@@ -90,7 +91,7 @@ class RideConfig:
     damper_lag: float = 0.015  # first-order damper response time constant [s]; 0 = ideal
     # --- timing -----------------------------------------------------------------------
     episode_seconds: float = 10.0  # episode length (truncation) [s]
-    control_hz: float = 100.0  # policy rate [Hz]
+    control_hz: float = 100.0  # policy rate [Hz], >= 100 (the Wk filter of the reward)
     substeps: int = 2  # RK4 physics steps per control step (default h = 5 ms)
     # --- observation ------------------------------------------------------------------
     obs_mode: str = "sensors"  # sensors | full
@@ -118,7 +119,8 @@ class RideConfig:
             raise ValueError("reward must be a roadenv.envs.RewardWeights")
         check_in_range("road_dx", self.road_dx, 1e-3, 0.15)
         check_in_range("episode_seconds", self.episode_seconds, 0.0, 3600.0, lo_open=True)
-        check_in_range("control_hz", self.control_hz, 1.0, 10000.0)
+        # The ISO 2631 Wk filter of the reward needs fs >= 8 f4 = 100 Hz.
+        check_in_range("control_hz", self.control_hz, 100.0, 10000.0)
         if isinstance(self.substeps, bool) or not isinstance(self.substeps, int):
             raise ValueError(f"substeps must be an integer in [1, 100], got {self.substeps!r}")
         check_in_range("substeps", self.substeps, 1, 100)
@@ -177,7 +179,10 @@ class RideConfig:
         """Road needed per episode at the highest speed [m], with preview and wheelbase."""
         v_max = self.speed_range_kmh[1] / 3.6
         reach = self.preview_distance if self.preview_points else 0.0
-        return v_max * self.episode_seconds + self.vehicle.wheelbase + reach + 1.0
+        needed = v_max * self.episode_seconds + self.vehicle.wheelbase + reach + 1.0
+        # The IFFT road resolves the ISO band's lowest frequency (0.011 cycles/m) only if
+        # it is at least 1 / n_min long: short episodes still get a 100 m road.
+        return max(needed, MIN_ROAD_LENGTH)
 
 
 def make_config(config: RideConfig | None = None, **kwargs: Any) -> RideConfig:

@@ -56,7 +56,9 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     the normalised damper state (18-21), and the states of the ISO 2631 comfort
     filter, the reward's memory (22-27: two per filter section; 8 from a 250 Hz
     control rate, where the filter keeps its 100 Hz band limit).
-    `env.unwrapped.observation_names` names every entry.
+    `env.unwrapped.observation_names` names every entry. Bounds are a physical
+    envelope per unit (+-1000 m/s^2, +-50 m/s, +-10 m, +-pi rad, +-50 rad/s) and
+    exactly [-1, 1] for the damper state.
 
     With `preview_points=N > 0`, 2N entries follow: road heights ahead of the left
     then the right front wheel, at `preview_distance * (j + 1) / N` metres, as a

@@ -38,8 +38,8 @@ class RoadRideSB3VecEnv(VecEnv):
             raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
         self.config = make_config(config, **options)
         self.core = RideCore(self.config, int(n_envs))
-        super().__init__(int(n_envs), _common.observation_space(self.core), _common.action_space())
         self.render_mode = render_mode
+        super().__init__(int(n_envs), _common.observation_space(self.core), _common.action_space())
         self._actions = np.zeros((self.num_envs, 4))
         self._renderer: Any = None
 
