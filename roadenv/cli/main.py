@@ -20,6 +20,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "roadenv.cli.plot_road",
     "roadenv.cli.simulate",
     "roadenv.cli.table2",
+    "roadenv.cli.plot_vehicle",
 )
 
 

@@ -375,3 +375,85 @@ def _readonly(a: NDArray[np.float64]) -> NDArray[np.float64]:
     a = np.asarray(a)
     a.flags.writeable = False
     return a
+
+
+# ======================================================================================
+# Steady-state sine response (for transmissibility plots and checks)
+# ======================================================================================
+#: Channels of :func:`sine_response`, named as in :data:`roadenv.vehicle.model.OUTPUTS`.
+SINE_CHANNELS: tuple[str, ...] = (
+    "heave_acc",
+    "pitch",
+    "roll",
+    *(f"tyre_force_{c}" for c in CORNERS),
+    *(f"deflection_{c}" for c in CORNERS),
+)
+
+
+def sine_profile(
+    freq: float,
+    pattern: ArrayLike,
+    *,
+    amplitude: float = 0.01,
+    duration: float = 10.0,
+    fs: float = 1000.0,
+    speed: float = 70.0 / 3.6,
+) -> Any:
+    """A :class:`FourWheelProfile` of heights ``amplitude * pattern_i * cos(2 pi f t)`` [m].
+
+    ``pattern`` (4,) weights the wheels FL, FR, RL, RR: (1, 1, 1, 1) heave, (1, -1, 1, -1)
+    roll, (1, 1, -1, -1) pitch. x = speed * t [m] (metadata only).
+    """
+    from roadenv.road.generate import FourWheelProfile
+
+    f = check_positive("freq", freq)
+    pat = check_finite_array("pattern", pattern)
+    if pat.shape != (4,):
+        raise ValueError(f"pattern must be four values (FL, FR, RL, RR), got shape {pat.shape}")
+    n = int(round(check_positive("duration", duration) * check_positive("fs", fs))) + 1
+    t = np.arange(n) / fs
+    heights = check_positive("amplitude", amplitude) * pat[:, None] * np.cos(2 * np.pi * f * t)
+    return FourWheelProfile(t, check_positive("speed", speed) * t, heights)
+
+
+def fit_phasor(t: ArrayLike, y: ArrayLike, freq: float) -> NDArray[np.complex128]:
+    """Least-squares complex amplitude Y of ``y(t) ~ Re(Y exp(j 2 pi f t)) + const``.
+
+    ``y`` is (N,) or (N, m); returns () or (m,) complex.
+    """
+    t = np.asarray(t, dtype=float)
+    w = 2.0 * np.pi * freq
+    basis = np.column_stack([np.cos(w * t), np.sin(w * t), np.ones_like(t)])
+    coef, *_ = np.linalg.lstsq(basis, np.asarray(y, dtype=float), rcond=None)
+    return coef[0] - 1j * coef[1]
+
+
+def sine_response(
+    freq: float,
+    pattern: ArrayLike,
+    damping: ArrayLike,
+    params: VehicleParams | None = None,
+    options: ModelOptions | None = None,
+    *,
+    amplitude: float = 0.01,
+    settle: float = 8.0,
+    fs: float = 1000.0,
+) -> dict[str, complex]:
+    """Simulated steady-state response per metre of road to a sinusoidal input.
+
+    Drives :func:`simulate` over :func:`sine_profile`, lets ``settle`` seconds of
+    transient die out (slowest decay of the passive car ~ 2.3 1/s), fits a sine over an
+    integer number of periods and divides by ``amplitude``: the result compares with
+    ``H(j 2 pi f) @ pattern`` of :meth:`roadenv.vehicle.model.StateSpace.frequency_response`.
+    Keys: :data:`SINE_CHANNELS`.
+    """
+    f = check_positive("freq", freq)
+    n_periods = max(2, math.ceil(2.0 * f))
+    window = n_periods / f
+    prof = sine_profile(f, pattern, amplitude=amplitude, duration=settle + window, fs=fs)
+    resp = simulate(prof, damping, params, options)
+    sel = resp.t > resp.t[-1] - window - 0.5 / fs
+    y = np.column_stack([resp.body_acc, resp.pitch, resp.roll, resp.tire_force.T,
+                         resp.deflection.T])  # fmt: skip
+    phasors = fit_phasor(resp.t[sel], y[sel], f) / amplitude
+    return {name: complex(v) for name, v in zip(SINE_CHANNELS, phasors, strict=True)}

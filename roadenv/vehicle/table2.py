@@ -153,6 +153,34 @@ def road_profile(config: Table2Config, seed: int, compensate: bool) -> FourWheel
     )
 
 
+def response_power(
+    h: NDArray[np.complex128],
+    f: NDArray[np.float64],
+    coh: NDArray[np.float64],
+    compensate: bool,
+    delay: float,
+) -> NDArray[np.float64]:
+    """Output power per unit left-track PSD of the four-wheel road, shape (K, m).
+
+    The output PSD of each channel is ``Gq(f) * response_power`` (``Gq`` the left
+    track's temporal PSD). ``h`` (K, m, 4) is the transfer function at ``f`` (K,) [Hz]
+    from the road heights FL, FR, RL, RR; ``coh`` (K,) the left/right coherence;
+    ``delay`` = L / V [s] (eq. 10). Right track: coh x left (eq. 16) plus, when
+    ``compensate``, an independent part of PSD (1 - coh^2) Gq (eq. 20); rear wheels:
+    the front inputs delayed (eqs. 14-17). So
+    ``|H_L + coh H_R|^2 + (1 - coh^2) |H_R|^2`` (the last term only when compensated),
+    with ``H_L = H_FL + e^{-j w delay} H_RL`` and ``H_R = H_FR + e^{-j w delay} H_RR``.
+    """
+    lag = np.exp(-2j * np.pi * np.asarray(f) * delay)[:, None]
+    h_left = h[:, :, 0] + lag * h[:, :, 2]
+    h_right = h[:, :, 1] + lag * h[:, :, 3]
+    c = np.asarray(coh)[:, None]
+    power = np.abs(h_left + c * h_right) ** 2
+    if compensate:
+        power = power + (1.0 - c**2) * np.abs(h_right) ** 2
+    return power
+
+
 def expected_rms(
     profile: FourWheelProfile,
     compensate: bool,
@@ -179,11 +207,7 @@ def expected_rms(
     f = v * n
     ss = model.state_space(p, outputs=("heave_acc", "pitch", "roll", "tyre_force"))
     h = ss.frequency_response(f)  # (K, 7, 4): heave_acc, pitch, roll, Ft x4
-    delay = np.exp(-2j * np.pi * f * p.wheelbase / v)[:, None]
-    h_left = h[:, :, 0] + delay * h[:, :, 2]
-    h_right = h[:, :, 1] + delay * h[:, :, 3]
-    s2 = (1.0 - coh**2) if compensate else np.zeros_like(coh)
-    power = np.abs(h_left + coh[:, None] * h_right) ** 2 + s2[:, None] * np.abs(h_right) ** 2
+    power = response_power(h, f, coh, compensate, p.wheelbase / v)
     var = gd[:, None] * dn * power  # (K, 7)
     wk2 = np.abs(weighting_response(f, "k")) ** 2
     ms = var.sum(axis=0)
@@ -285,7 +309,7 @@ class Table2Result:
                 f"| {s['difference_paired_mean_pct']:.1f} +- "
                 f"{s['difference_paired_ci95_pct']:.1f} % "
                 f"| {_fmt(s['theory_without'])} / {_fmt(s['theory_with'])} "
-                f"| {_fmt(s['paper_without'])} | {_fmt(s['paper_with'])} "
+                f"| {_paper(s['paper_without'])} | {_paper(s['paper_with'])} "
                 f"| {s['paper_difference_pct']:.1f} / "
                 f"{s['paper_difference_recomputed_pct']:.1f} % |"
             )
@@ -295,6 +319,11 @@ class Table2Result:
             "paired = the same per seed, mean +- 95 % CI.",
         ]
         return "\n".join(lines)
+
+
+def _paper(x: float | None) -> str:
+    """A paper figure as printed (``:g``)."""
+    return "-" if x is None else f"{x:g}"
 
 
 def _fmt(x: float | None, digits: int = 4) -> str:
