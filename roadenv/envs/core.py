@@ -142,7 +142,9 @@ def _track_at(track, dx, x):  # type: ignore[no-untyped-def]
     u = x / dx
     k = math.floor(u)
     f = u - k
-    i0 = int(k) % n
+    i0 = int(k)
+    if i0 < 0 or i0 >= n:  # rare: only the rear wheels at the start wrap around
+        i0 %= n
     i1 = i0 + 1
     if i1 == n:
         i1 = 0

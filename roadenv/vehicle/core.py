@@ -51,7 +51,10 @@ P_TYRE = 11  # 11..14
 P_CORNER_X = 15  # 15..18
 P_CORNER_Y = 19  # 19..22
 P_STATIC_LOAD = 23  # 23..26
-N_PARAM = 27
+# Reciprocals, so that the inner loop multiplies instead of dividing.
+P_INV_MASS, P_INV_PITCH_INERTIA, P_INV_ROLL_INERTIA = 27, 28, 29
+P_INV_UNSPRUNG = 30  # 30..33
+N_PARAM = 34
 
 # --- options vector (shared by the batch) --------------------------------------------
 O_UNILATERAL, O_BUMP, O_LIMIT, O_BUMP_K, O_LAG = 0, 1, 2, 3, 4
@@ -97,6 +100,10 @@ def param_row(p: VehicleParams) -> np.ndarray:
     row[P_CORNER_X : P_CORNER_X + 4] = p.corner_x
     row[P_CORNER_Y : P_CORNER_Y + 4] = p.corner_y
     row[P_STATIC_LOAD : P_STATIC_LOAD + 4] = p.static_tyre_load
+    row[P_INV_MASS] = 1.0 / p.sprung_mass
+    row[P_INV_PITCH_INERTIA] = 1.0 / p.pitch_inertia
+    row[P_INV_ROLL_INERTIA] = 1.0 / p.roll_inertia
+    row[P_INV_UNSPRUNG : P_INV_UNSPRUNG + 4] = 1.0 / p.unsprung_mass
     return row
 
 
@@ -137,12 +144,11 @@ def _suspension_forces(x, p, c, zr, o, i):  # type: ignore[no-untyped-def]
     return d, dd, fd, fb, ft
 
 
-@nb.njit(cache=True)
-def derivative(x, p, c, zr, o, dx):  # type: ignore[no-untyped-def]
-    """dx/dt of one car (eqs. 21-23). Returns the power dissipated by the dampers [W].
+@nb.njit(cache=True, inline="always")
+def _equations(x, p, c, zr, o, dx, out, fill):  # type: ignore[no-untyped-def]
+    """dx/dt of one car (eqs. 21-23); with ``fill`` also the outputs row ``out``.
 
-    x: state (14,); p: parameters (N_PARAM,); c: damper coefficients (4,) [N s/m];
-    zr: road heights under the wheels (4,) [m]; o: options (N_OPTION,); dx: out (14,).
+    Returns the power dissipated by the dampers [W].
     """
     fz = 0.0
     m_pitch = 0.0
@@ -156,14 +162,31 @@ def derivative(x, p, c, zr, o, dx):  # type: ignore[no-untyped-def]
         m_roll -= p[P_CORNER_Y + i] * f
         power += fd * dd
         dx[STATE_WHEEL + i] = x[STATE_WHEEL_RATE + i]
-        dx[STATE_WHEEL_RATE + i] = (f + ft) / p[P_UNSPRUNG + i]  # eq. (22), wheels
+        dx[STATE_WHEEL_RATE + i] = (f + ft) * p[P_INV_UNSPRUNG + i]  # eq. (22), wheels
+        if fill:
+            out[OUT_TYRE_FORCE + i] = ft
+            out[OUT_DEFLECTION + i] = d
+            out[OUT_DEFLECTION_RATE + i] = dd
+            out[OUT_DAMPER_FORCE + i] = fd
+            out[OUT_BUMP_FORCE + i] = fb
+            out[OUT_ROAD + i] = zr[i]
     dx[0] = x[7]
     dx[1] = x[8]
     dx[2] = x[9]
-    dx[7] = fz / p[P_MASS]  # eq. (22), heave
-    dx[8] = m_pitch / p[P_PITCH_INERTIA]  # eq. (22), pitch
-    dx[9] = m_roll / p[P_ROLL_INERTIA]  # eq. (22), roll
+    dx[7] = fz * p[P_INV_MASS]  # eq. (22), heave
+    dx[8] = m_pitch * p[P_INV_PITCH_INERTIA]  # eq. (22), pitch
+    dx[9] = m_roll * p[P_INV_ROLL_INERTIA]  # eq. (22), roll
     return power
+
+
+@nb.njit(cache=True)
+def derivative(x, p, c, zr, o, dx):  # type: ignore[no-untyped-def]
+    """dx/dt of one car (eqs. 21-23). Returns the power dissipated by the dampers [W].
+
+    x: state (14,); p: parameters (N_PARAM,); c: damper coefficients (4,) [N s/m];
+    zr: road heights under the wheels (4,) [m]; o: options (N_OPTION,); dx: out (14,).
+    """
+    return _equations(x, p, c, zr, o, dx, dx, False)
 
 
 @nb.njit(cache=True, inline="always")
@@ -205,16 +228,16 @@ def advance_one(x, c_act, p, o, c_cmd, road, h, n_sub, scratch, out):  # type: i
             c0[i] = c_act[i] if tau > 0.0 else c_cmd[i]
         _lagged(c0, c_cmd, dec_half, c_mid)
         _lagged(c0, c_cmd, dec_full, c_end)
-        p1 = derivative(x, p, c0, z0, o, k1)
+        p1 = _equations(x, p, c0, z0, o, k1, k1, False)
         for j in range(N_STATE):
             xs[j] = x[j] + 0.5 * h * k1[j]
-        p2 = derivative(xs, p, c_mid, zm, o, k2)
+        p2 = _equations(xs, p, c_mid, zm, o, k2, k2, False)
         for j in range(N_STATE):
             xs[j] = x[j] + 0.5 * h * k2[j]
-        p3 = derivative(xs, p, c_mid, zm, o, k3)
+        p3 = _equations(xs, p, c_mid, zm, o, k3, k3, False)
         for j in range(N_STATE):
             xs[j] = x[j] + h * k3[j]
-        p4 = derivative(xs, p, c_end, z1, o, k4)
+        p4 = _equations(xs, p, c_end, z1, o, k4, k4, False)
         for j in range(N_STATE):
             x[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j])
         energy += h / 6.0 * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
@@ -227,23 +250,16 @@ def advance_one(x, c_act, p, o, c_cmd, road, h, n_sub, scratch, out):  # type: i
 @nb.njit(cache=True)
 def outputs(x, c, p, o, zr, dx, out):  # type: ignore[no-untyped-def]
     """Fill ``out`` (N_OUT,) from state x, coefficients c and road zr; dx is work space."""
-    derivative(x, p, c, zr, o, dx)
+    _equations(x, p, c, zr, o, dx, out, True)
     out[OUT_HEAVE_ACC] = dx[7]
     out[OUT_PITCH_ACC] = dx[8]
     out[OUT_ROLL_ACC] = dx[9]
     for i in range(4):
-        d, dd, fd, fb, ft = _suspension_forces(x, p, c, zr, o, i)
         xi = p[P_CORNER_X + i]
         yi = p[P_CORNER_Y + i]
-        out[OUT_TYRE_FORCE + i] = ft
-        out[OUT_DEFLECTION + i] = d
-        out[OUT_DEFLECTION_RATE + i] = dd
-        out[OUT_DAMPER_FORCE + i] = fd
         out[OUT_CORNER_ACC + i] = dx[7] + xi * dx[8] + yi * dx[9]
         out[OUT_CORNER_VEL + i] = x[7] + xi * x[8] + yi * x[9]
-        out[OUT_BUMP_FORCE + i] = fb
         out[OUT_WHEEL_ACC + i] = dx[STATE_WHEEL_RATE + i]
-        out[OUT_ROAD + i] = zr[i]
     out[OUT_DAMPER_ENERGY] = 0.0
 
 
