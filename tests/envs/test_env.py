@@ -392,3 +392,69 @@ def test_import_does_not_compile_kernels() -> None:
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert res.stdout.split() == ["False", "False"], res.stderr
     assert roadenv.ENV_ID == "RoadRide-v0"
+
+
+# --- the env drives the same physics and road as the vehicle and road modules ---------------------
+def test_env_road_under_wheels_matches_four_wheel_road() -> None:
+    from roadenv.road.generate import FourWheelRoad
+
+    env = RoadRideEnv(speed_kmh=63.0)
+    env.reset(seed=2)
+    core = env.core
+    road = FourWheelRoad(
+        left=core.road[0, 0].astype(np.float64),
+        right=core.road[0, 1].astype(np.float64),
+        dx=env.config.road_dx,
+        wheelbase=env.config.vehicle.wheelbase,
+        periodic=True,
+        rear_delay="linear",
+    )
+    for _ in range(40):
+        env.step(np.zeros(4))
+    x = core.pos[0, 0]
+    from roadenv.vehicle import core as vc
+
+    np.testing.assert_allclose(
+        core.out[0, vc.OUT_ROAD : vc.OUT_ROAD + 4], road.heights([x])[:, 0], rtol=1e-12, atol=1e-15
+    )
+    assert x == pytest.approx(40 * 0.01 * 63.0 / 3.6)
+
+
+def test_env_step_equals_vehicle_core_advance() -> None:
+    from roadenv.vehicle import core as vc
+
+    env = RoadRideEnv(damper_lag=0.015)
+    env.reset(seed=3)
+    core = env.core
+    x = core.state[0].copy()
+    c_act = core.c_act[0].copy()
+    h, n_sub = env.config.h, env.config.substeps
+    stages = np.empty((2 * n_sub + 1, 4))
+    out = np.empty(vc.N_OUT)
+    for a in _actions(30, seed=5):
+        pos, v = core.pos[0, 0], core.pos[0, 1]
+        for s in range(2 * n_sub + 1):
+            core_x = pos + 0.5 * s * h * v
+            stages[s] = [
+                ec._track_at(core.road[0, 0], env.config.road_dx, core_x),
+                ec._track_at(core.road[0, 1], env.config.road_dx, core_x),
+                ec._track_at(
+                    core.road[0, 0], env.config.road_dx, core_x - env.config.vehicle.wheelbase
+                ),
+                ec._track_at(
+                    core.road[0, 1], env.config.road_dx, core_x - env.config.vehicle.wheelbase
+                ),
+            ]
+        c_cmd = core.action_to_damping(a.astype(np.float64))
+        vc.advance_one(
+            x, c_act, core.params[0], core._opts, c_cmd, stages, h, n_sub, vc.new_scratch(1)[0], out
+        )
+        env.step(a)
+        np.testing.assert_array_equal(core.state[0], x)
+        np.testing.assert_array_equal(core.out[0], out)
+
+
+def test_vector_env_memory_per_env_is_lean() -> None:
+    core = RoadRideVectorEnv(64).core
+    per_env = sum(v.nbytes for v in vars(core).values() if isinstance(v, np.ndarray)) / 64
+    assert per_env < 40_000, per_env  # bytes: 4,096 envs stay far below 1 GB (road: 2 x float32)
