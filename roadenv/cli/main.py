@@ -21,6 +21,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "roadenv.cli.simulate",
     "roadenv.cli.table2",
     "roadenv.cli.plot_vehicle",
+    "roadenv.cli.evaluate",
 )
 
 

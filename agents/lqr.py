@@ -1,0 +1,220 @@
+"""Clipped-optimal control: an LQR on the linear 7-DOF model, clipped to what a damper can do.
+
+Model (:mod:`roadenv.vehicle.model`, the Jacobian of ``roadenv.vehicle.core.derivative``):
+``M q'' + C q' + K q = [0; K_t] z_r + B_F F`` with ``q = [z, pitch, roll, z_u (4)]``,
+``z_r`` the road under the four wheels and ``F`` (4) a force *on the body* at each
+corner, positive up, with its reaction on the wheel: ``B_F = [T^T; -I]`` (T the corner
+matrix of eq. 21). A damper gives ``F = -c v_r`` (the strut force ``f = c v_r`` pulls
+the body down in extension), so a desired force is realisable only where ``F v_r <= 0``.
+
+The road enters as a disturbance. With ``G = K^-1 [0; K_t]`` the static response to
+the road heights (the equilibrium the env starts from), the state relative to the
+road ``x = [xi, q']``, ``xi = q - G z_r``, obeys ``xi' = q' - G z_r'`` and
+``M q'' = -K xi - C q' + B_F F``: the same A as the plain model, with the road
+velocity ``z_r'`` as the disturbance (white noise for an ISO 8608 road of waviness 2).
+The design model has no passive damping (C = 0): the damper force is the whole input.
+
+Cost (the env reward's terms, each over its passive reference):
+``J = int comfort_gain w_c (z''/ref_c)^2 + w_r (roll_xi/ref_r)^2
++ w_t mean_i (k_t xi_u,i / F_static,i)^2 / ref_t^2 + w_tr mean_i (d_i / limit)^2 / ref_tr^2
++ control_weight sum_i (F_i / 1 kN)^2 dt``. The heave acceleration depends on F
+directly, which gives the cross term N; the control weight keeps R positive definite.
+The gain ``K_lqr = R^-1 (B^T P + N^T)`` solves the continuous algebraic Riccati
+equation (:func:`scipy.linalg.solve_continuous_are`); the desired force is
+``F* = -K_lqr x`` and ``c = clip(-F*/v_r, c_min, c_max)`` where ``F* v_r < 0``,
+else ``c_min`` (Tseng & Hrovat 1990's clipped-optimal law).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.linalg import solve_continuous_are
+
+from agents.base import Controller, clipped_ratio
+from roadenv._validation import check_nonnegative, check_positive
+from roadenv.envs import core as ec
+from roadenv.envs.config import RewardWeights
+from roadenv.vehicle.model import corner_matrix, mass_matrix, stiffness_matrix
+from roadenv.vehicle.params import VehicleParams
+
+#: Force scale of the control weight [N].
+FORCE_SCALE = 1000.0
+
+
+@dataclass(frozen=True)
+class LQRDesign:
+    """The LQR design of the clipped-optimal law: matrices, cost and gain.
+
+    ``A`` (14, 14), ``B`` (14, 4) force input, ``E`` (14, 4) road-velocity input,
+    ``Q`` (14, 14), ``R`` (4, 4), ``N`` (14, 4) cross weight, ``P`` the Riccati
+    solution and ``K`` (4, 14) the gain (``F* = -K x``); ``static_gain`` G (7, 4).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    E: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    N: np.ndarray
+    P: np.ndarray
+    K: np.ndarray
+    static_gain: np.ndarray
+
+    def riccati_residual(self) -> np.ndarray:
+        """``A^T P + P A - (P B + N) R^-1 (B^T P + N^T) + Q`` (zero at the solution)."""
+        a, b, p, n = self.A, self.B, self.P, self.N
+        pbn = p @ b + n
+        return a.T @ p + p @ a - pbn @ np.linalg.solve(self.R, pbn.T) + self.Q
+
+    def closed_loop(self) -> np.ndarray:
+        """``A - B K``: stable (every eigenvalue in the left half-plane) at the solution."""
+        return self.A - self.B @ self.K
+
+
+def force_input_matrix(p: VehicleParams) -> np.ndarray:
+    """B_F (7, 4): generalised forces of a body force F_i (+ up) at corner i and its reaction.
+
+    The damper's strut force f = c v_r enters ``derivative`` as ``-f`` on the body corner
+    and ``+f`` on the wheel, i.e. F = -f.
+    """
+    t = corner_matrix(p)
+    return np.vstack([t.T, -np.eye(4)])
+
+
+def design_lqr(
+    p: VehicleParams | None = None,
+    reward: RewardWeights | None = None,
+    travel_limit: float = 0.10,
+    comfort_gain: float = 1.0,
+    control_weight: float = 0.01,
+) -> LQRDesign:
+    """Solve the LQR of the module docstring for vehicle ``p`` and the reward's weights.
+
+    Args:
+        p: vehicle (default Table 1).
+        reward: reward weights and references (default the env's).
+        travel_limit: suspension travel to the bump stop [m] (the env's, 0.10).
+        comfort_gain: extra factor on the heave-acceleration weight (a stand-in for the
+            Wk weighting's emphasis, about 0.5 at 1 Hz and 1 at 4-8 Hz).
+        control_weight: weight of ``(F / 1 kN)^2`` per corner.
+    """
+    p = p if p is not None else VehicleParams()
+    w = reward if reward is not None else RewardWeights()
+    check_positive("travel_limit", travel_limit)
+    check_nonnegative("comfort_gain", comfort_gain)
+    check_positive("control_weight", control_weight)
+    m = mass_matrix(p)
+    minv = np.linalg.inv(m)
+    k = stiffness_matrix(p)
+    t = corner_matrix(p)
+    b_f = force_input_matrix(p)
+    a = np.zeros((14, 14))
+    a[:7, 7:] = np.eye(7)
+    a[7:, :7] = -minv @ k  # C = 0: the damper force is the input
+    b = np.zeros((14, 4))
+    b[7:, :] = minv @ b_f
+    kt = np.zeros((7, 4))
+    kt[3:, :] = np.diag(p.tyre_stiffness)
+    g = np.linalg.solve(k, kt)
+    e = np.zeros((14, 4))
+    e[:7, :] = -g
+    # Cost outputs y = Cy x + Dy F with weights W.
+    rows: list[np.ndarray] = []
+    drows: list[np.ndarray] = []
+    weights: list[float] = []
+    rows.append(a[7])  # heave acceleration [m/s^2]
+    drows.append(b[7])
+    weights.append(comfort_gain * w.comfort / w.comfort_ref**2)
+    roll = np.zeros(14)
+    roll[2] = 1.0  # roll relative to the road's static roll [rad]
+    rows.append(roll)
+    drows.append(np.zeros(4))
+    weights.append(w.roll / w.roll_ref**2)
+    f0 = p.static_tyre_load
+    for i in range(4):
+        tyre = np.zeros(14)
+        tyre[3 + i] = -p.tyre_stiffness[i] / f0[i]  # dynamic / static tyre load
+        rows.append(tyre)
+        drows.append(np.zeros(4))
+        weights.append(0.25 * w.tyre / w.tyre_ref**2)
+    for i in range(4):
+        travel = np.zeros(14)
+        travel[:3] = t[i] / travel_limit  # deflection d = T q_b - z_u, over the limit
+        travel[3 + i] = -1.0 / travel_limit
+        rows.append(travel)
+        drows.append(np.zeros(4))
+        weights.append(0.25 * w.travel / w.travel_ref**2)
+    cy = np.vstack(rows)
+    dy = np.vstack(drows)
+    wy = np.diag(weights)
+    q = cy.T @ wy @ cy
+    n = cy.T @ wy @ dy
+    r = dy.T @ wy @ dy + control_weight / FORCE_SCALE**2 * np.eye(4)
+    q = 0.5 * (q + q.T)
+    r = 0.5 * (r + r.T)
+    pmat = solve_continuous_are(a, b, q, r, s=n)
+    gain = np.linalg.solve(r, b.T @ pmat + n.T)
+    return LQRDesign(a, b, e, q, r, n, pmat, gain, g)
+
+
+class ClippedLQR(Controller):
+    """Clipped-optimal semi-active law from an LQR on the linear model (``obs_mode="full"``).
+
+    Reads the full observation: the 14 states (indices 0-13) and the road under the
+    wheels (14-17); forms the state relative to the road ``x = [q - G z_r, q']``,
+    the desired body force ``F* = -K x`` and the damper rate ``v_r = T q_b' - z_u'``,
+    and commands ``c = clip(-F*/v_r, c_min, c_max)`` where ``F* v_r < 0``, else c_min.
+
+    Args:
+        comfort_gain: factor on the heave-acceleration weight (see :func:`design_lqr`).
+        control_weight: weight of the squared corner force in kN.
+        params: vehicle (model and damper range).
+        reward: reward weights the cost follows (default the env's).
+    """
+
+    name = "lqr"
+    min_obs_dim = ec.FULL_ROAD + 4
+
+    def __init__(
+        self,
+        comfort_gain: float = 1.0,
+        control_weight: float = 0.01,
+        params: VehicleParams | None = None,
+        reward: RewardWeights | None = None,
+    ) -> None:
+        super().__init__(params)
+        self.comfort_gain = float(comfort_gain)
+        self.control_weight = float(control_weight)
+        self.design = design_lqr(
+            self.params, reward, comfort_gain=comfort_gain, control_weight=control_weight
+        )
+        self._t = corner_matrix(self.params)
+        self.env_options = {"obs_mode": "full"}
+
+    def gains(self) -> dict[str, Any]:
+        return {"comfort_gain": self.comfort_gain, "control_weight": self.control_weight}
+
+    def relative_state(self, obs: np.ndarray) -> np.ndarray:
+        """x = [q - G z_r, q'] (n, 14) from full observations (n, >= 18)."""
+        x = obs[:, ec.FULL_STATE : ec.FULL_STATE + 14].copy()
+        z_r = obs[:, ec.FULL_ROAD : ec.FULL_ROAD + 4]
+        x[:, :7] -= z_r @ self.design.static_gain.T
+        return x
+
+    def desired_force(self, obs: np.ndarray) -> np.ndarray:
+        """F* = -K x (n, 4): the LQR's body force at each corner [N], + up."""
+        return -self.relative_state(obs) @ self.design.K.T
+
+    def damper_rate(self, obs: np.ndarray) -> np.ndarray:
+        """v_r = T q_b' - z_u' (n, 4) [m/s], + in extension."""
+        rates = obs[:, ec.FULL_STATE + 7 : ec.FULL_STATE + 14]
+        return rates[:, :3] @ self._t.T - rates[:, 3:7]
+
+    def damping(self, obs: np.ndarray) -> np.ndarray:
+        force = self.desired_force(obs)
+        v_r = self.damper_rate(obs)
+        # The damper's strut force is f = -F = c v_r: realisable where F* v_r < 0.
+        return clipped_ratio(-force, v_r, self.c_min, self.c_max, force * v_r < 0.0)

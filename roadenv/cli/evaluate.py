@@ -1,0 +1,171 @@
+"""``roadenv evaluate``: classical laws and trained policies on the same roads, with statistics.
+
+Examples::
+
+    roadenv evaluate --agents all --episodes 50 --seed 0 \\
+        --conditions C:70,B:100,D:50 --out results/baselines
+    roadenv evaluate --agents passive,skyhook --model runs/ppo_0 --episodes 20 --out results/ppo
+    roadenv evaluate --agents skyhook --road-class C --speed-kmh 70 \\
+        --road-class D --speed-kmh 50 --out results/x
+
+Conditions: ``--conditions CLASS:KMH,...`` or repeated ``--road-class``/``--speed-kmh``
+(paired in order; a single value of one pairs with every value of the other); default
+the paper's C at 70 km/h. Every name, model path and option is checked before any
+episode runs: a bad one is a one-line error (exit 2) and nothing is written.
+Writes OUT/results.md, results.csv, results.json, episodes.csv and two figures,
+each atomically, and prints the markdown tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from roadenv.evaluation.harness import DEFAULT_CONDITIONS, check_conditions, parse_conditions
+from roadenv.evaluation.seeds import check_evaluation_seeds
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``evaluate`` subcommand."""
+    p = subparsers.add_parser(
+        "evaluate",
+        help="evaluate classical laws and trained policies on the same roads",
+        description=(
+            "Drive every agent over the same N roads per condition (env i seeded SEED + i), "
+            "then write per-condition tables (mean, 95%% CI, change vs nominal passive, paired "
+            "t-test), a summary table, CSV, JSON and figures."
+        ),
+    )
+    p.add_argument(
+        "--agents",
+        default="",
+        help="comma-separated classical laws (passive, soft, hard, skyhook, skyhook_onoff, "
+        "groundhook, hybrid, add, sh_add, lqr) or 'all'; passive is always included",
+    )
+    p.add_argument(
+        "--model",
+        action="append",
+        default=[],
+        metavar="[NAME=]PATH",
+        help="a trained SB3 policy: run directory or its model.zip (repeatable); named "
+        "after the run directory unless NAME= is given",
+    )
+    p.add_argument("--episodes", type=int, default=50, help="roads per agent and condition (50)")
+    p.add_argument("--seed", type=int, default=0, help="road seed of episode 0 (0); not 1000-1999")
+    p.add_argument(
+        "--conditions",
+        default=None,
+        help="CLASS:KMH pairs, comma-separated, e.g. C:70,B:100,D:50",
+    )
+    p.add_argument("--road-class", action="append", default=[], help="ISO 8608 class (repeatable)")
+    p.add_argument(
+        "--speed-kmh", action="append", default=[], type=float, help="speed (repeatable)"
+    )
+    p.add_argument(
+        "--episode-seconds",
+        type=float,
+        default=None,
+        help="episode length [s] (env default 10)",
+    )
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--no-plots", action="store_true", help="skip the figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def conditions_from_args(args: argparse.Namespace) -> list[tuple[str, float]]:
+    """The (class, speed) pairs of ``--conditions`` or ``--road-class``/``--speed-kmh``."""
+    classes = [str(c).upper() for c in args.road_class]
+    speeds = [float(v) for v in args.speed_kmh]
+    if args.conditions is not None:
+        if classes or speeds:
+            raise ValueError("give either --conditions or --road-class/--speed-kmh, not both")
+        return parse_conditions(args.conditions)
+    if not classes and not speeds:
+        return list(DEFAULT_CONDITIONS)
+    if not classes:
+        classes = [DEFAULT_CONDITIONS[0][0]]
+    if not speeds:
+        speeds = [DEFAULT_CONDITIONS[0][1]]
+    if len(classes) == 1:
+        classes = classes * len(speeds)
+    if len(speeds) == 1:
+        speeds = speeds * len(classes)
+    if len(classes) != len(speeds):
+        raise ValueError(
+            f"--road-class and --speed-kmh pair in order: got {len(classes)} classes and "
+            f"{len(speeds)} speeds"
+        )
+    return check_conditions(list(zip(classes, speeds, strict=True)))
+
+
+def agent_names_from_args(text: str) -> list[str]:
+    """Names of ``--agents`` ('all' = every classical law), checked against the registry."""
+    from agents.registry import AGENTS, check_agent_name
+
+    names: list[str] = []
+    for part in str(text).split(","):
+        name = part.strip()
+        if not name:
+            continue
+        for n in list(AGENTS) if name == "all" else [check_agent_name(name)]:
+            if n not in names:
+                names.append(n)
+    return names
+
+
+def models_from_args(specs: list[str], taken: list[str]) -> list[tuple[str, str]]:
+    """(name, path) of each ``--model [NAME=]PATH``, the paths checked (not loaded yet)."""
+    from agents.policy import check_policy_path, resolve_run
+
+    out: list[tuple[str, str]] = []
+    for spec in specs:
+        name, sep, path = spec.partition("=")
+        if not sep:
+            name, path = "", spec
+        check_policy_path(path)
+        if not name:
+            name = resolve_run(path)[0].resolve().name
+        if name in taken or name in (n for n, _ in out):
+            raise ValueError(f"agent name {name!r} is given twice; use --model NAME=PATH")
+        out.append((name, path))
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    """Check everything, load the agents, evaluate, write the files, print the tables."""
+    names = agent_names_from_args(args.agents)
+    models = models_from_args(list(args.model), names)
+    if not names and not models:
+        raise ValueError("nothing to evaluate: give --agents and/or --model")
+    check_evaluation_seeds(args.seed, args.episodes)
+    conditions = conditions_from_args(args)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out must be a directory, got the file {str(out)!r}")
+    env_options: dict[str, Any] = {}
+    if args.episode_seconds is not None:
+        env_options["episode_seconds"] = args.episode_seconds
+    from roadenv.envs.config import make_config
+
+    make_config(**env_options)  # a bad option fails here
+
+    from agents import load_policy, make_agent
+    from roadenv.evaluation import evaluate
+
+    pool: dict[str, Any] = {name: make_agent(name) for name in names}
+    for name, path in models:
+        pool[name] = load_policy(path, name=name)
+    result = evaluate(
+        pool,
+        episodes=args.episodes,
+        seed=args.seed,
+        conditions=conditions,
+        env_options=env_options,
+        progress=not args.no_progress,
+    )
+    written = result.save(out, plots=not args.no_plots)
+    print(result.to_markdown())
+    print(f"wrote {', '.join(str(p) for p in written)}")
+    return 0

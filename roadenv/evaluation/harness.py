@@ -1,0 +1,283 @@
+"""``evaluate``: every agent on the same roads, per condition, with statistics against passive.
+
+Common random numbers: in every condition, each agent drives the same ``episodes``
+roads (env i seeded ``seed + i``). The env draws its roads from its seed alone, not
+from the observation mode, so an agent that needs ``obs_mode="full"`` still sees the
+same roads; the harness checks this (a hash of the road buffers) and warns if an
+agent's options changed them (``preview_points`` lengthens the road buffer, which
+changes the realisation).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from roadenv.envs.config import make_config
+from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
+from roadenv.evaluation.seeds import check_evaluation_seeds
+from roadenv.evaluation.stats import MetricStats, summarize
+
+#: Env options an agent's ``env_options`` may set (what its observation and control
+#: rate need); every other option is the evaluation's, the same for all agents.
+POLICY_ENV_KEYS: tuple[str, ...] = ("obs_mode", "preview_points", "preview_distance", "control_hz")
+#: Options set by each condition, not by ``env_options``.
+CONDITION_KEYS: tuple[str, ...] = ("road_class", "speed_kmh")
+#: Name of the reference agent (nominal passive dampers).
+REFERENCE = "passive"
+#: The paper's condition (seed paper section 7): ISO class C at 70 km/h.
+DEFAULT_CONDITIONS: tuple[tuple[str, float], ...] = (("C", 70.0),)
+
+
+@dataclass
+class ConditionResult:
+    """All agents on one (road class, speed) condition.
+
+    Attributes:
+        road_class, speed_kmh: the condition.
+        per_episode: agent -> metric -> (episodes,) values, episode i on road seed + i.
+        stats: agent -> metric -> :class:`MetricStats` against passive.
+        psd: agent -> (f [Hz], PSD of the heave acceleration [(m/s^2)^2/Hz]).
+        roads_match: every agent drove the same roads.
+    """
+
+    road_class: str
+    speed_kmh: float
+    per_episode: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    stats: dict[str, dict[str, MetricStats]] = field(default_factory=dict)
+    psd: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    roads_match: bool = True
+
+    @property
+    def label(self) -> str:
+        return f"{self.road_class} {self.speed_kmh:g} km/h"
+
+
+@dataclass
+class EvaluationResult:
+    """The result of :func:`evaluate`; see :mod:`roadenv.evaluation.report` for the outputs.
+
+    Attributes:
+        conditions: one :class:`ConditionResult` per condition, in the order given.
+        agents: agent names, the reference (passive) first.
+        episodes: episodes per agent and condition.
+        seed: road seed of episode 0 (episode i: seed + i).
+        env_options: env options shared by every agent.
+        agent_info: agent -> {"class", "gains", "env_options"} for the record.
+        reference: the reference agent's name.
+    """
+
+    conditions: list[ConditionResult]
+    agents: list[str]
+    episodes: int
+    seed: int
+    env_options: dict[str, Any]
+    agent_info: dict[str, dict[str, Any]]
+    reference: str = REFERENCE
+
+    def condition(self, road_class: str, speed_kmh: float) -> ConditionResult:
+        """The result of one condition (KeyError if it was not evaluated)."""
+        for c in self.conditions:
+            if c.road_class == road_class and c.speed_kmh == float(speed_kmh):
+                return c
+        raise KeyError(f"condition {road_class} {speed_kmh:g} km/h was not evaluated")
+
+    # Output formats live in roadenv.evaluation.report.
+    def to_dict(self) -> dict[str, Any]:
+        from roadenv.evaluation.report import to_dict
+
+        return to_dict(self)
+
+    def to_json(self) -> str:
+        from roadenv.evaluation.report import to_json
+
+        return to_json(self)
+
+    def to_markdown(self) -> str:
+        from roadenv.evaluation.report import to_markdown
+
+        return to_markdown(self)
+
+    def to_csv(self) -> str:
+        from roadenv.evaluation.report import to_csv
+
+        return to_csv(self)
+
+    def save(self, out_dir: str | Path, plots: bool = True) -> list[Path]:
+        """Write results.{md,csv,json}, episodes.csv and (optionally) the figures, atomically."""
+        from roadenv.evaluation.report import save
+
+        return save(self, out_dir, plots=plots)
+
+
+def parse_conditions(text: str) -> list[tuple[str, float]]:
+    """``"C:70,B:100,D:50"`` -> [("C", 70.0), ("B", 100.0), ("D", 50.0)] (ValueError if bad)."""
+    out: list[tuple[str, float]] = []
+    for part in str(text).split(","):
+        item = part.strip()
+        if not item:
+            continue
+        cls, sep, speed = item.partition(":")
+        if not sep:
+            raise ValueError(
+                f"conditions must be CLASS:SPEED_KMH pairs separated by commas, e.g. C:70,B:100; got {item!r}"
+            )
+        try:
+            v = float(speed)
+        except ValueError:
+            raise ValueError(f"condition {item!r}: speed must be a number in km/h") from None
+        out.append((cls.strip().upper(), v))
+    if not out:
+        raise ValueError("conditions must name at least one CLASS:SPEED_KMH pair")
+    return check_conditions(out)
+
+
+def check_conditions(conditions: Sequence[tuple[str, float]]) -> list[tuple[str, float]]:
+    """Validate (road class, speed) pairs with the env's own checks; no duplicates."""
+    out: list[tuple[str, float]] = []
+    for item in conditions:
+        if not isinstance(item, (tuple, list)) or len(item) != 2:
+            raise ValueError(f"a condition must be a (road_class, speed_kmh) pair, got {item!r}")
+        cls, v = str(item[0]), float(item[1])
+        make_config(road_class=cls, speed_kmh=v)
+        if (cls, v) in out:
+            raise ValueError(f"condition {cls}:{v:g} is given twice")
+        out.append((cls, v))
+    if not out:
+        raise ValueError("conditions must hold at least one (road_class, speed_kmh) pair")
+    return out
+
+
+def agent_env_options(agent: Any) -> dict[str, Any]:
+    """The options of :data:`POLICY_ENV_KEYS` that ``agent.env_options`` sets."""
+    opts = dict(getattr(agent, "env_options", {}) or {})
+    return {k: opts[k] for k in POLICY_ENV_KEYS if k in opts}
+
+
+def _agent_record(agent: Any) -> dict[str, Any]:
+    gains = agent.gains() if hasattr(agent, "gains") else {}
+    return {
+        "class": type(agent).__name__,
+        "gains": gains,
+        "env_options": dict(getattr(agent, "env_options", {}) or {}),
+    }
+
+
+def _env_kwargs(
+    base: Mapping[str, Any], agent: Any, road_class: str, speed_kmh: float
+) -> dict[str, Any]:
+    return {**base, **agent_env_options(agent), "road_class": road_class, "speed_kmh": speed_kmh}
+
+
+def evaluate(
+    agents: Mapping[str, Any],
+    episodes: int,
+    seed: int = 0,
+    conditions: Sequence[tuple[str, float]] = DEFAULT_CONDITIONS,
+    env_options: Mapping[str, Any] | None = None,
+    progress: bool = True,
+    psd: bool = True,
+) -> EvaluationResult:
+    """Drive every agent over the same ``episodes`` roads in each condition.
+
+    Args:
+        agents: name -> policy (anything with SB3's ``predict`` and ``env_options``,
+            e.g. :func:`agents.make_agent` or :func:`agents.load_policy`). Nominal
+            passive dampers are added as ``"passive"`` if absent: every statistic is
+            against them.
+        episodes: roads per agent and condition (all run at once in one vector env).
+        seed: road seed of episode 0; episode i uses seed + i. Must not overlap the
+            tuning seeds (1000..1999, :mod:`roadenv.evaluation.seeds`).
+        conditions: (ISO road class, speed km/h) pairs; default the paper's (C, 70).
+        env_options: RoadRide-v0 options for every agent (e.g. ``episode_seconds``,
+            ``damper_lag``, ``sensor_noise``); not ``road_class``/``speed_kmh`` (set
+            by the conditions). An agent's own ``env_options`` set only
+            :data:`POLICY_ENV_KEYS` (its observation and control rate).
+        progress: show a tqdm bar over agents x conditions.
+        psd: keep the heave-acceleration PSD of each agent (for the figure).
+
+    Raises:
+        ValueError: bad episodes/seed/conditions/options, or an agent without predict;
+            all are checked before any episode runs.
+    """
+    check_evaluation_seeds(seed, episodes)
+    conds = check_conditions(conditions)
+    base = dict(env_options or {})
+    clash = sorted(set(base) & set(CONDITION_KEYS))
+    if clash:
+        raise ValueError(f"env_options must not set {', '.join(clash)}: the conditions set them")
+    pool: dict[str, Any] = {}
+    if REFERENCE not in agents:
+        from agents import make_agent
+
+        pool[REFERENCE] = make_agent(REFERENCE)
+    for name, agent in agents.items():
+        if not callable(getattr(agent, "predict", None)):
+            raise ValueError(f"agent {name!r} has no predict(observation, ...) method")
+        pool[str(name)] = agent
+    order = [REFERENCE] + [n for n in pool if n != REFERENCE]
+    # Validate every env configuration before running anything.
+    for cls, v in conds:
+        for name in order:
+            try:
+                make_config(**_env_kwargs(base, pool[name], cls, v))
+            except TypeError as exc:
+                raise ValueError(f"agent {name!r}: {exc}") from None
+
+    from tqdm.auto import tqdm
+
+    results: list[ConditionResult] = []
+    bar = tqdm(total=len(conds) * len(order), disable=not progress, unit="agent", desc="evaluate")
+    try:
+        for cls, v in conds:
+            cres = ConditionResult(road_class=cls, speed_kmh=v)
+            envs: dict[str, Any] = {}
+            digests: set[str] = set()
+            rolls: dict[str, Rollout] = {}
+            for name in order:
+                agent = pool[name]
+                bar.set_postfix_str(f"{cls} {v:g} km/h: {name}")
+                kwargs = _env_kwargs(base, agent, cls, v)
+                key = repr(sorted(kwargs.items()))
+                if key not in envs:
+                    envs[key] = env_for(episodes, kwargs)
+                r = rollout(agent, envs[key], seed, record=psd)
+                rolls[name] = r
+                digests.add(r.road_digest)
+                cres.per_episode[name] = r.metrics
+                if psd:
+                    cres.psd[name] = body_acc_psd(r)
+                bar.update(1)
+            for env in envs.values():
+                env.close()
+            cres.roads_match = len(digests) == 1
+            if not cres.roads_match:
+                warnings.warn(
+                    f"condition {cls} {v:g} km/h: agents drove different roads (their env "
+                    "options change the road buffer, e.g. preview_points); paired "
+                    "statistics are not common-random-number comparisons",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
+            ref = cres.per_episode[REFERENCE]
+            for name in order:
+                per = cres.per_episode[name]
+                cres.stats[name] = {
+                    m: summarize(per[m], None if name == REFERENCE else ref[m]) for m in METRICS
+                }
+            results.append(cres)
+    finally:
+        bar.close()
+    return EvaluationResult(
+        conditions=results,
+        agents=order,
+        episodes=int(episodes),
+        seed=int(seed),
+        env_options=base,
+        agent_info={name: _agent_record(pool[name]) for name in order},
+    )

@@ -1,0 +1,196 @@
+"""Batched rollouts: N first episodes of one policy in one RoadRideVectorEnv, with ride metrics.
+
+All N episodes run at once (observation batch -> ``predict`` -> step). Env i is
+seeded ``seed + i``; an env is masked out after its first episode ends (with the
+vector env's NEXT_STEP autoreset, the step after a ``done`` starts a new episode,
+which is never counted). Metrics are accumulated online per episode, so memory
+grows only with the stored body-acceleration record (for the PSD).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from roadenv.comfort import vdv_of_weighted
+from roadenv.vehicle.params import CORNERS
+
+#: Per-episode metrics: name -> (unit, definition). Lower is better for all but
+#: ``mean_reward``.
+METRICS: dict[str, tuple[str, str]] = {
+    "body_acc_weighted_rms": ("m/s^2", "RMS of the ISO 2631-1 Wk-weighted heave acceleration (info weighted_acc)"),
+    "body_acc_rms": ("m/s^2", "RMS of the unweighted heave acceleration at the c.o.g."),
+    "vdv": ("m/s^1.75", "vibration dose value of the weighted heave acceleration, (sum a_w^4 dt)^(1/4)"),
+    "roll_rms": ("rad", "RMS roll angle"),
+    "pitch_rms": ("rad", "RMS pitch angle"),
+    "tire_force_rms": ("N", "RMS dynamic tyre force, mean of the four corners"),
+    **{f"tire_force_rms_{c}": ("N", f"RMS dynamic tyre force, {c}") for c in CORNERS},
+    "tire_load_rel_rms": ("-", "RMS dynamic / static tyre load, mean of the four corners"),
+    "deflection_rms": ("m", "RMS suspension deflection, mean of the four corners"),
+    "deflection_max": ("m", "largest |suspension deflection| over the four corners"),
+    "bump_contacts": ("count", "bump-stop contact events: steps at which a wheel's bump force becomes nonzero, summed over wheels"),
+    "mean_reward": ("1/step", "mean env reward per step (default weights unless env options change them)"),
+    "damper_energy": ("J", "energy dissipated by the four dampers over the episode"),
+    "terminated": ("fraction", "1 if the episode ended on a physical failure (lift-off, overtravel), else 0"),
+}  # fmt: skip
+
+#: Metrics where a higher value is better.
+HIGHER_IS_BETTER = frozenset({"mean_reward"})
+
+
+@dataclass
+class Rollout:
+    """The first episode of each env of a batch: per-episode metrics and the acceleration record.
+
+    Attributes:
+        metrics: metric name -> (n,) per-episode values (see :data:`METRICS`).
+        lengths: (n,) control steps of each episode.
+        body_acc: (max_steps, n) heave acceleration at the c.o.g. [m/s^2] at the control
+            rate (NaN after an episode's end).
+        fs: control rate [Hz].
+        seeds: (n,) the road seed of each episode.
+        road_digest: a hash of the roads driven (common random numbers check).
+    """
+
+    metrics: dict[str, np.ndarray]
+    lengths: np.ndarray
+    body_acc: np.ndarray
+    fs: float
+    seeds: np.ndarray
+    road_digest: str
+
+
+def env_for(episodes: int, env_kwargs: Mapping[str, Any]) -> Any:
+    """A RoadRideVectorEnv of ``episodes`` envs with these options."""
+    from roadenv.envs.vector import RoadRideVectorEnv
+
+    return RoadRideVectorEnv(num_envs=episodes, **dict(env_kwargs))
+
+
+def _road_digest(env: Any) -> str:
+    import hashlib
+
+    return hashlib.sha1(np.ascontiguousarray(env.core.road).tobytes()).hexdigest()[:16]
+
+
+def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
+    """Run the first episode of every env of ``env`` (a RoadRideVectorEnv) under ``policy``.
+
+    Args:
+        policy: any object with SB3's ``predict`` (batched observations).
+        env: the vector env; it is reset with ``seed`` (env i seeded seed + i).
+        seed: road seed of env 0.
+        record: keep the heave acceleration record (for the PSD).
+    """
+    n = env.num_envs
+    cfg = env.config
+    max_steps = cfg.n_steps
+    obs, info = env.reset(seed=seed)
+    digest = _road_digest(env)
+    static = np.array(
+        [cfg.vehicle.with_payload(float(m)).static_tyre_load for m in info["payload_kg"]]
+    )
+    active = np.ones(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    terminated = np.zeros(n, dtype=bool)
+    s_aw2 = np.zeros(n)
+    s_acc2 = np.zeros(n)
+    s_roll2 = np.zeros(n)
+    s_pitch2 = np.zeros(n)
+    s_tf2 = np.zeros((n, 4))
+    s_rel2 = np.zeros((n, 4))
+    s_d2 = np.zeros((n, 4))
+    d_max = np.zeros(n)
+    contacts = np.zeros(n)
+    s_reward = np.zeros(n)
+    s_energy = np.zeros(n)
+    in_contact = np.zeros((n, 4), dtype=bool)
+    acc_rec = np.full((max_steps if record else 0, n), np.nan)
+    aw_rec = np.zeros((max_steps, n))  # zero after an episode's end
+    state: Any = None
+    episode_start = np.ones(n, dtype=bool)
+    for t in range(max_steps):
+        actions, state = policy.predict(
+            obs, state=state, episode_start=episode_start, deterministic=True
+        )
+        obs, reward, term, trunc, info = env.step(np.asarray(actions, dtype=np.float32))
+        m = active
+        mf = m.astype(np.float64)
+        aw = info["weighted_acc"]
+        s_aw2 += mf * aw**2
+        aw_rec[t] = mf * aw
+        acc = info["body_acc"]
+        s_acc2 += mf * acc**2
+        s_roll2 += mf * info["roll"] ** 2
+        s_pitch2 += mf * info["pitch"] ** 2
+        tf = info["tire_force"]
+        s_tf2 += mf[:, None] * tf**2
+        s_rel2 += mf[:, None] * (tf / static) ** 2
+        d = info["deflection"]
+        s_d2 += mf[:, None] * d**2
+        d_max = np.where(m, np.maximum(d_max, np.abs(d).max(axis=1)), d_max)
+        contact = info["bump_force"] != 0.0
+        contacts += mf * np.sum(contact & ~in_contact, axis=1)
+        in_contact = contact
+        s_reward += mf * reward
+        s_energy += mf * info["damper_energy"]
+        if record:
+            acc_rec[t, m] = acc[m]
+        steps += m
+        terminated |= m & term
+        done = term | trunc
+        episode_start = done
+        active = m & ~done
+        if not active.any():
+            break
+    if active.any():  # cannot happen: the env truncates at n_steps
+        raise RuntimeError(f"{int(active.sum())} episode(s) did not end within {max_steps} steps")
+    k = steps.astype(np.float64)
+    fs = float(cfg.control_hz)
+    metrics: dict[str, np.ndarray] = {
+        "body_acc_weighted_rms": np.sqrt(s_aw2 / k),
+        "body_acc_rms": np.sqrt(s_acc2 / k),
+        "vdv": np.asarray(vdv_of_weighted(aw_rec, fs, axis=0), dtype=np.float64).reshape(n),
+        "roll_rms": np.sqrt(s_roll2 / k),
+        "pitch_rms": np.sqrt(s_pitch2 / k),
+    }
+    tf_rms = np.sqrt(s_tf2 / k[:, None])
+    metrics["tire_force_rms"] = tf_rms.mean(axis=1)
+    for i, c in enumerate(CORNERS):
+        metrics[f"tire_force_rms_{c}"] = tf_rms[:, i]
+    metrics["tire_load_rel_rms"] = np.sqrt(s_rel2 / k[:, None]).mean(axis=1)
+    metrics["deflection_rms"] = np.sqrt(s_d2 / k[:, None]).mean(axis=1)
+    metrics["deflection_max"] = d_max
+    metrics["bump_contacts"] = contacts
+    metrics["mean_reward"] = s_reward / k
+    metrics["damper_energy"] = s_energy
+    metrics["terminated"] = terminated.astype(np.float64)
+    assert set(metrics) == set(METRICS)
+    return Rollout(
+        metrics={name: metrics[name] for name in METRICS},
+        lengths=steps,
+        body_acc=acc_rec,
+        fs=fs,
+        seeds=np.arange(seed, seed + n),
+        road_digest=digest,
+    )
+
+
+def body_acc_psd(r: Rollout, nperseg: int = 256) -> tuple[np.ndarray, np.ndarray]:
+    """Welch PSD of the heave acceleration [(m/s^2)^2/Hz], averaged over full-length episodes.
+
+    Episodes that ended early are left out (all of them if every episode did).
+    Returns (f [Hz], psd); empty arrays without a record.
+    """
+    from scipy.signal import welch
+
+    if r.body_acc.size == 0:
+        return np.zeros(0), np.zeros(0)
+    full = r.lengths == r.lengths.max()
+    x = r.body_acc[: int(r.lengths.max()), full].T
+    seg = min(nperseg, x.shape[1])
+    f, p = welch(x, fs=r.fs, nperseg=seg, axis=-1)
+    return f, p.mean(axis=0)

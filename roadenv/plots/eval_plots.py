@@ -1,0 +1,121 @@
+"""Figures of an evaluation: key metrics against passive, and the body-acceleration PSD.
+
+Built on ``matplotlib.figure.Figure`` (Agg, no pyplot global state); the caller
+writes them (``roadenv.evaluation.report.save`` does so atomically).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+if TYPE_CHECKING:
+    from roadenv.evaluation.harness import EvaluationResult
+
+#: Metrics of the bar chart: name -> axis label.
+BAR_METRICS: dict[str, str] = {
+    "body_acc_weighted_rms": "Wk RMS acc",
+    "vdv": "VDV",
+    "roll_rms": "roll RMS",
+    "pitch_rms": "pitch RMS",
+    "tire_load_rel_rms": "tyre load RMS",
+    "deflection_rms": "deflection RMS",
+    "mean_reward": "cost/step (-reward)",
+}
+
+
+def plot_metrics_vs_passive(
+    result: EvaluationResult, metrics: Sequence[str] | None = None
+) -> Figure:
+    """Grouped bars: change of each metric against passive [%], one panel per condition.
+
+    Error bars are the 95 % confidence interval of the agent's mean divided by the
+    passive mean. ``mean_reward`` is shown as the change of the cost (minus the
+    reward), so that lower is better for every bar.
+    """
+    names = list(metrics) if metrics is not None else list(BAR_METRICS)
+    agents = [a for a in result.agents if a != result.reference]
+    n_cond = len(result.conditions)
+    fig = Figure(figsize=(max(7.0, 1.1 * len(names) + 0.4 * len(agents)), 3.2 * n_cond))
+    axes = fig.subplots(n_cond, 1, squeeze=False)[:, 0]
+    x = np.arange(len(names))
+    width = 0.8 / max(1, len(agents))
+    cmap = matplotlib.colormaps["tab10"]
+    for ax, cond in zip(axes, result.conditions, strict=True):
+        ref = cond.stats[result.reference]
+        for j, agent in enumerate(agents):
+            vals, lo, hi = [], [], []
+            for m in names:
+                st = cond.stats[agent][m]
+                r = ref[m].mean
+                sign = -1.0 if m == "mean_reward" else 1.0
+                if r == 0.0 or not np.isfinite(st.vs_passive_pct):
+                    vals.append(np.nan)
+                    lo.append(0.0)
+                    hi.append(0.0)
+                    continue
+                v = sign * st.vs_passive_pct
+                half = 100.0 * (st.ci95[1] - st.ci95[0]) / 2.0 / abs(r)
+                vals.append(v)
+                lo.append(half if np.isfinite(half) else 0.0)
+                hi.append(half if np.isfinite(half) else 0.0)
+            ax.bar(
+                x + (j - (len(agents) - 1) / 2) * width,
+                vals,
+                width,
+                yerr=[lo, hi],
+                label=agent,
+                color=cmap(j % 10),
+                capsize=1.5,
+                error_kw={"linewidth": 0.6},
+            )
+        ax.axhline(0.0, color="k", linewidth=0.8)
+        ax.set_xticks(x, [BAR_METRICS.get(m, m) for m in names], fontsize=8)
+        ax.set_ylabel("change vs passive [%]")
+        ax.set_title(
+            f"Road class {cond.road_class}, {cond.speed_kmh:g} km/h "
+            f"({result.episodes} roads; lower is better)",
+            fontsize=9,
+        )
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=min(5, max(1, len(agents))), loc="best")
+    fig.tight_layout()
+    return fig
+
+
+def plot_psd(result: EvaluationResult) -> Figure:
+    """Welch PSD of the heave acceleration at the c.o.g. per agent, one panel per condition."""
+    n_cond = len(result.conditions)
+    fig = Figure(figsize=(6.5, 3.4 * n_cond))
+    axes = fig.subplots(n_cond, 1, squeeze=False)[:, 0]
+    cmap = matplotlib.colormaps["tab10"]
+    for ax, cond in zip(axes, result.conditions, strict=True):
+        for j, agent in enumerate(result.agents):
+            f, p = cond.psd.get(agent, (np.zeros(0), np.zeros(0)))
+            if f.size < 2:
+                continue
+            ref = agent == result.reference
+            ax.loglog(
+                f[1:],
+                p[1:],
+                label=agent,
+                color="k" if ref else cmap(j % 10),
+                linewidth=1.6 if ref else 1.0,
+            )
+        ax.set_xlabel("frequency [Hz]")
+        ax.set_ylabel("PSD of heave acc [(m/s²)²/Hz]")
+        ax.set_title(
+            f"Body heave acceleration, road class {cond.road_class}, {cond.speed_kmh:g} km/h",
+            fontsize=9,
+        )
+        ax.grid(which="both", alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,216 @@
+"""The evaluation harness: common roads, masking after the first episode, statistics, layout."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from agents import make_agent
+from roadenv.comfort import vdv_of_weighted
+from roadenv.envs.ride_env import RoadRideEnv
+from roadenv.evaluation import (
+    METRICS,
+    evaluate,
+    parse_conditions,
+    rollout,
+)
+from roadenv.evaluation.rollout import env_for
+from roadenv.evaluation.seeds import check_evaluation_seeds, check_tuning_seeds
+
+SHORT = {"episode_seconds": 3.0}
+
+
+@pytest.fixture(scope="module")
+def result_two_conditions():
+    agents = {name: make_agent(name) for name in ("skyhook", "lqr", "soft")}
+    return evaluate(
+        agents,
+        episodes=8,
+        seed=0,
+        conditions=[("C", 70.0), ("D", 50.0)],
+        env_options=SHORT,
+        progress=False,
+    )
+
+
+def _single_env_metrics(agent, seed: int, **options) -> dict[str, float]:
+    """The metrics of one episode driven through the single env, step by step."""
+    env = RoadRideEnv(**options)
+    obs, info = env.reset(seed=seed)
+    f0 = env.config.vehicle.static_tyre_load
+    rec: dict[str, list] = {k: [] for k in ("aw", "acc", "roll", "tf", "d", "bump", "r", "e")}
+    terminated = False
+    while True:
+        action, _ = agent.predict(obs)
+        obs, r, term, trunc, info = env.step(action)
+        rec["aw"].append(info["weighted_acc"])
+        rec["acc"].append(info["body_acc"])
+        rec["roll"].append(info["roll"])
+        rec["tf"].append(info["tire_force"])
+        rec["d"].append(info["deflection"])
+        rec["bump"].append(info["bump_force"] != 0)
+        rec["r"].append(r)
+        rec["e"].append(info["damper_energy"])
+        if term or trunc:
+            terminated = term
+            break
+    aw = np.array(rec["aw"])
+    tf = np.array(rec["tf"])
+    bump = np.array(rec["bump"])
+    prev = np.vstack([np.zeros((1, 4), bool), bump[:-1]])
+    return {
+        "body_acc_weighted_rms": float(np.sqrt(np.mean(aw**2))),
+        "body_acc_rms": float(np.sqrt(np.mean(np.square(rec["acc"])))),
+        "vdv": float(vdv_of_weighted(aw, env.config.control_hz)),
+        "roll_rms": float(np.sqrt(np.mean(np.square(rec["roll"])))),
+        "tire_force_rms_FL": float(np.sqrt(np.mean(tf[:, 0] ** 2))),
+        "tire_load_rel_rms": float(np.mean(np.sqrt(np.mean((tf / f0) ** 2, axis=0)))),
+        "deflection_max": float(np.abs(rec["d"]).max()),
+        "bump_contacts": float(np.sum(bump & ~prev)),
+        "mean_reward": float(np.mean(rec["r"])),
+        "damper_energy": float(np.sum(rec["e"])),
+        "terminated": float(terminated),
+        "steps": float(len(rec["r"])),
+    }
+
+
+def test_rollout_equals_single_env_episodes_including_early_termination() -> None:
+    # Soft dampers on a class-E road at 40 km/h terminate some episodes early: the batched rollout
+    # must count each env's first episode only, exactly as a single env sees it.
+    agent = make_agent("soft")
+    options = {"road_class": "E", "speed_kmh": 40.0, "episode_seconds": 3.0}
+    env = env_for(8, options)
+    r = rollout(agent, env, seed=40)
+    assert r.metrics["terminated"].any(), "the case must include a terminated episode"
+    assert not r.metrics["terminated"].all()
+    for i in range(8):
+        ref = _single_env_metrics(agent, 40 + i, **options)
+        assert r.lengths[i] == ref.pop("steps")
+        for name, value in ref.items():
+            assert r.metrics[name][i] == pytest.approx(value, rel=1e-9, abs=1e-12), (i, name)
+
+
+def test_skyhook_beats_passive_on_comfort(result_two_conditions) -> None:
+    for cond in result_two_conditions.conditions:
+        st = cond.stats["skyhook"]["body_acc_weighted_rms"]
+        assert st.vs_passive_pct < -10.0
+        assert st.p_value is not None and st.p_value < 0.01
+        sky = cond.per_episode["skyhook"]["body_acc_weighted_rms"]
+        pas = cond.per_episode["passive"]["body_acc_weighted_rms"]
+        assert np.all(sky < pas)
+
+
+def test_same_seed_same_numbers_and_common_roads(result_two_conditions) -> None:
+    again = evaluate(
+        {"skyhook": make_agent("skyhook"), "lqr": make_agent("lqr"), "soft": make_agent("soft")},
+        episodes=8,
+        seed=0,
+        conditions=[("C", 70.0), ("D", 50.0)],
+        env_options=SHORT,
+        progress=False,
+    )
+    assert again.to_json() == result_two_conditions.to_json()
+    for cond in again.conditions:
+        assert cond.roads_match  # lqr reads the full observation: same roads
+    other = evaluate({}, episodes=8, seed=100, env_options=SHORT, progress=False)
+    a = other.conditions[0].per_episode["passive"]["body_acc_weighted_rms"]
+    b = result_two_conditions.conditions[0].per_episode["passive"]["body_acc_weighted_rms"]
+    assert not np.allclose(a, b)
+
+
+def test_json_layout(result_two_conditions) -> None:
+    doc = json.loads(result_two_conditions.to_json())
+    assert [c["road_class"] for c in doc["conditions"]] == ["C", "D"]
+    assert [c["speed_kmh"] for c in doc["conditions"]] == [70.0, 50.0]
+    for cond in doc["conditions"]:
+        assert list(cond["agents"]) == ["passive", "skyhook", "lqr", "soft"]
+        for agent, metrics in cond["agents"].items():
+            assert set(metrics) == set(METRICS)
+            for m, st in metrics.items():
+                assert set(st) == {"mean", "ci95", "vs_passive_pct", "p_value"}
+                assert isinstance(st["ci95"], list) and len(st["ci95"]) == 2
+                if st["mean"] is not None and st["ci95"][0] is not None:
+                    assert st["ci95"][0] <= st["mean"] <= st["ci95"][1], (agent, m)
+            ref = metrics["body_acc_weighted_rms"]
+            if agent == "passive":
+                assert ref["vs_passive_pct"] == 0.0 and ref["p_value"] is None
+            else:
+                assert 0.0 <= ref["p_value"] <= 1.0
+    assert set(doc["summary"]["skyhook"]) == {"C 70 km/h", "D 50 km/h"}
+    assert doc["seeds"] == [0, 7]
+    assert doc["agents"]["lqr"]["env_options"] == {"obs_mode": "full"}
+
+
+def test_vs_passive_and_ci_definitions(result_two_conditions) -> None:
+    from scipy import stats
+
+    cond = result_two_conditions.conditions[0]
+    x = cond.per_episode["skyhook"]["vdv"]
+    p = cond.per_episode["passive"]["vdv"]
+    st = cond.stats["skyhook"]["vdv"]
+    assert st.mean == pytest.approx(x.mean())
+    assert st.vs_passive_pct == pytest.approx(100 * (x.mean() - p.mean()) / p.mean())
+    assert st.p_value == pytest.approx(stats.ttest_rel(x, p).pvalue)
+    half = stats.t.ppf(0.975, 7) * x.std(ddof=1) / math.sqrt(8)
+    assert st.ci95[1] - st.ci95[0] == pytest.approx(2 * half)
+
+
+def test_markdown_and_csv(result_two_conditions) -> None:
+    md = result_two_conditions.to_markdown()
+    assert "### Road class C, 70 km/h" in md and "### Road class D, 50 km/h" in md
+    assert "### Summary" in md
+    assert md.count("| skyhook |") == 3
+    csv_text = result_two_conditions.to_csv()
+    lines = csv_text.strip().splitlines()
+    assert lines[0].startswith("road_class,speed_kmh,agent,metric")
+    assert len(lines) == 1 + 2 * 4 * len(METRICS)
+
+
+def test_save_writes_every_file(tmp_path, result_two_conditions) -> None:
+    written = result_two_conditions.save(tmp_path / "out")
+    names = sorted(p.name for p in written)
+    assert names == sorted(
+        [
+            "results.md",
+            "results.csv",
+            "results.json",
+            "episodes.csv",
+            "metrics_vs_passive.png",
+            "body_acc_psd.png",
+        ]
+    )
+    for p in written:
+        assert p.stat().st_size > 0
+    assert not list((tmp_path / "out").glob(".*tmp*"))
+
+
+def test_seed_separation() -> None:
+    assert check_evaluation_seeds(0, 50) == range(0, 50)
+    with pytest.raises(ValueError, match="overlap the tuning seeds"):
+        check_evaluation_seeds(990, 20)
+    with pytest.raises(ValueError, match="overlap the tuning seeds"):
+        evaluate({}, episodes=4, seed=1000, progress=False)
+    assert check_tuning_seeds(1000, 32) == range(1000, 1032)
+    with pytest.raises(ValueError, match="tuning seeds must lie"):
+        check_tuning_seeds(0, 32)
+
+
+def test_bad_arguments_fail_before_work() -> None:
+    with pytest.raises(ValueError, match="road_class"):
+        evaluate({}, episodes=2, conditions=[("Z", 70.0)], progress=False)
+    with pytest.raises(ValueError, match="conditions set them"):
+        evaluate({}, episodes=2, env_options={"road_class": "D"}, progress=False)
+    with pytest.raises(ValueError, match="no predict"):
+        evaluate({"x": object()}, episodes=2, progress=False)
+    with pytest.raises(ValueError, match="episodes"):
+        evaluate({}, episodes=0, progress=False)
+
+
+def test_parse_conditions() -> None:
+    assert parse_conditions("C:70, b:100,D:50") == [("C", 70.0), ("B", 100.0), ("D", 50.0)]
+    for bad in ("C70", "C:fast", "", "C:70,C:70", "Q:70"):
+        with pytest.raises(ValueError):
+            parse_conditions(bad)
