@@ -207,11 +207,17 @@ class LRSynthesis:
             )
         return self._cache[key]
 
-    def generate(
-        self, rngs: Sequence[np.random.Generator], dtype: DTypeLike = np.float32
-    ) -> NDArray[np.floating]:
-        """Left and right tracks for each generator: array (B, 2, n_samples) [m].
+    def spectra(
+        self,
+        rngs: Sequence[np.random.Generator],
+        dtype: DTypeLike = np.float32,
+        *,
+        delay: float | None = None,
+    ) -> NDArray[np.complexfloating]:
+        """rfft-grid spectra Q1 (left) and Q3 / Q3' (right) per generator, (B, 2, N//2+1).
 
+        With ``delay`` = L [m], two more rows hold the spectra of the tracks delayed
+        by L, Q e^{-j 2 pi n_k L} (eqs. 15, 17): shape (B, 4, N//2+1).
         Each generator draws, in this order, ``n_band`` uniform numbers for the left
         phases and (if ``compensate``) ``n_band`` more for the deficit phases.
         """
@@ -222,6 +228,8 @@ class LRSynthesis:
             if not isinstance(r, np.random.Generator):
                 raise ValueError(f"rngs must hold numpy.random.Generator objects, got {r!r}")
         dt = _check_dtype(dtype)
+        if delay is not None:
+            delay = check_nonnegative("delay", delay)
         ctype = np.complex64 if dt == np.float32 else np.complex128
         n_b, k = len(rngs), self.n_band
         m = 2 if self.compensate else 1
@@ -233,7 +241,8 @@ class LRSynthesis:
         cos, sin = np.cos(phi), np.sin(phi)
         del u, phi
         amp, camp, damp = self._coefficients(dt)
-        spec = np.zeros((n_b, 2, self.n_samples // 2 + 1), dtype=ctype)
+        rows = 2 if delay is None else 4
+        spec = np.zeros((n_b, rows, self.n_samples // 2 + 1), dtype=ctype)
         left = spec[:, 0, self.band]
         right = spec[:, 1, self.band]
         left.real = amp * cos[:, 0]  # Q1 = |Q| e^{j phi}, eq. (5)
@@ -245,6 +254,20 @@ class LRSynthesis:
             right.real = camp * cos[:, 0]
             right.imag = camp * sin[:, 0]
         del cos, sin
+        if delay is not None:
+            shift = np.exp(-2j * math.pi * self.n * delay).astype(ctype)  # eqs. (15), (17)
+            spec[:, 2:, self.band] = spec[:, :2, self.band] * shift
+        return spec
+
+    def generate(
+        self, rngs: Sequence[np.random.Generator], dtype: DTypeLike = np.float32
+    ) -> NDArray[np.floating]:
+        """Left and right tracks for each generator: array (B, 2, n_samples) [m].
+
+        Each generator draws, in this order, ``n_band`` uniform numbers for the left
+        phases and (if ``compensate``) ``n_band`` more for the deficit phases.
+        """
+        spec = self.spectra(rngs, dtype)
         return scipy.fft.irfft(spec, n=self.n_samples, axis=-1, workers=-1)  # eq. (6)
 
 
@@ -381,13 +404,18 @@ def _harmonic_sum(
     amp: NDArray[np.complex128],
     chunk: int,
 ) -> NDArray[np.float64]:
-    """Re sum_i amp_i e^{j 2 pi n_i x}, evaluated in chunks of x to bound memory."""
+    """Re sum_i amp_i e^{j 2 pi n_i x} = sum_i |amp_i| cos(2 pi n_i x + arg amp_i).
+
+    One cosine per term and sample, in chunks of x to bound memory.
+    """
     out = np.empty(x.shape, dtype=np.float64)
-    a_re, a_im = amp.real.copy(), amp.imag.copy()
+    mag, phase = np.abs(amp), np.angle(amp)
     two_pi_n = 2.0 * math.pi * n
     for i in range(0, x.size, chunk):
         theta = np.multiply.outer(x[i : i + chunk], two_pi_n)
-        out[i : i + chunk] = np.cos(theta) @ a_re - np.sin(theta) @ a_im
+        theta += phase
+        np.cos(theta, out=theta)
+        out[i : i + chunk] = theta @ mag
     return out
 
 
@@ -410,7 +438,7 @@ def harmonic_lr_tracks(
     compensate: bool = True,
     road_class: str | None = None,
     track: float = TRACK_DEFAULT,
-    chunk: int = 2048,
+    chunk: int = 256,
 ) -> NDArray[np.float64]:
     """Left/right tracks (2, len(x)) [m] as sums of cosines with random phases.
 
@@ -448,7 +476,7 @@ def harmonic_track(
     x: ArrayLike,
     *,
     n_components: int = 1000,
-    chunk: int = 2048,
+    chunk: int = 256,
 ) -> NDArray[np.float64]:
     """One track (len(x),) [m] by harmonic superposition; see :func:`harmonic_lr_tracks`."""
     return harmonic_lr_tracks(
@@ -468,7 +496,10 @@ def harmonic_track(
 
 
 def _readonly(a: NDArray) -> NDArray:
-    a = np.array(a, copy=True)
+    """A read-only float64 array: ``a`` itself if it already is one, else a frozen copy."""
+    if isinstance(a, np.ndarray) and a.dtype == np.float64 and not a.flags.writeable:
+        return a
+    a = np.array(a, dtype=np.float64, copy=True)
     a.setflags(write=False)
     return a
 
@@ -668,11 +699,52 @@ class FourWheelRoad:
         out.setflags(write=False)
         return out
 
-    def _interp(self, xq: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
-        grid = self.x
+    def _weights(
+        self, xq: NDArray[np.float64]
+    ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]]:
+        """Indices and weights of linear interpolation on the uniform grid.
+
+        Periodic roads wrap modulo N dx; queries within 1e-9 samples of a grid point
+        return that sample exactly.
+        """
+        u = (xq - self.x0) / self.dx
+        n = self.n_samples
+        near = np.rint(u)
+        if u.size and np.max(np.abs(u - near)) < 1e-9:  # all on grid points: no weights
+            i0 = near.astype(np.intp)
+            if self.periodic:
+                i0 %= n
+            else:
+                np.clip(i0, 0, n - 1, out=i0)
+            return i0, i0, np.zeros(0)
+        i0f = np.floor(u)
+        frac = u - i0f
+        up = frac > 1.0 - 1e-9
+        i0f[up] += 1.0
+        frac[up | (frac < 1e-9)] = 0.0
+        i0 = i0f.astype(np.intp)
         if self.periodic:
-            return np.interp(xq, grid, z, period=self.period)
-        return np.interp(xq, grid, z)
+            i0 %= n
+            i1 = i0 + 1
+            i1[i1 == n] = 0
+        else:
+            np.clip(i0, 0, n - 1, out=i0)
+            frac[i0 == n - 1] = 0.0
+            i1 = np.minimum(i0 + 1, n - 1)
+        return i0, i1, frac
+
+    @staticmethod
+    def _lerp(
+        z: NDArray[np.float64],
+        w: tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64]],
+    ) -> NDArray[np.float64]:
+        a = z[w[0]]
+        if w[2].size == 0 and a.size:  # on-grid queries
+            return a
+        return a + w[2] * (z[w[1]] - a)
+
+    def _interp(self, xq: NDArray[np.float64], z: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._lerp(z, self._weights(xq))
 
     def heights(self, x_front: ArrayLike) -> NDArray[np.float64]:
         """Heights under the four wheels (4, len) [m], order FL, FR, RL, RR.
@@ -687,29 +759,30 @@ class FourWheelRoad:
         xf = check_finite_array("x_front", x_front)
         shape = xf.shape
         xf = xf.ravel()
-        xr = xf - self.wheelbase
         if not self.periodic and xf.size:
             lo, hi = self.x0 + self.wheelbase, self.x_end
-            if xf.min() < lo - 1e-9 * max(1.0, abs(lo)) or xf.max() > hi + 1e-9 * max(1.0, abs(hi)):
+            tol = 1e-9 * max(1.0, abs(lo), abs(hi))
+            if xf.min() < lo - tol or xf.max() > hi + tol:
                 raise ValueError(
                     f"x_front must lie in [{lo:g}, {hi:g}] m for this measured road (first "
                     f"sample + wheelbase .. last sample); got [{xf.min():g}, {xf.max():g}] m"
                 )
-            xr = np.maximum(xr, self.x0)
-            xf = np.minimum(xf, hi)
+        wf = self._weights(xf)
+        out = np.empty((4, xf.size), dtype=np.float64)
+        out[0] = self._lerp(self.left, wf)  # FL
+        out[1] = self._lerp(self.right, wf)  # FR
         if self.rear_delay == "fourier":
             rear = self.delayed_tracks
-            rl, rr = self._interp(xf, rear[0]), self._interp(xf, rear[1])
+            out[2] = self._lerp(rear[0], wf)  # RL, eq. (15)
+            out[3] = self._lerp(rear[1], wf)  # RR, eq. (17)
         else:
-            rl, rr = self._interp(xr, self.left), self._interp(xr, self.right)
-        out = np.stack(
-            [
-                self._interp(xf, self.left),  # FL
-                self._interp(xf, self.right),  # FR
-                rl,  # RL, eq. (15)
-                rr,  # RR, eq. (17)
-            ]
-        )
+            wr = self._weights(
+                np.maximum(xf - self.wheelbase, self.x0)
+                if not self.periodic
+                else xf - self.wheelbase
+            )
+            out[2] = self._lerp(self.left, wr)  # RL, eq. (15)
+            out[3] = self._lerp(self.right, wr)  # RR, eq. (17)
         return out.reshape((4, *shape))
 
     def time_series(
@@ -821,10 +894,12 @@ def generate_road(
         spec, coherence, n, dx, compensate, road_class=road_class, track=track
     )
     gen = as_generator(rng_or_seed)
-    lr = synth.generate([gen], np.float64)[0]
-    return FourWheelRoad(
-        lr[0],
-        lr[1],
+    q = synth.spectra([gen], np.float64, delay=wheelbase)[0]
+    tracks = scipy.fft.irfft(q, n=n, axis=-1, workers=-1)  # eqs. (6), (15)-(18)
+    tracks.setflags(write=False)  # owned here: the road keeps views, no copies
+    road = FourWheelRoad(
+        tracks[0],
+        tracks[1],
         dx,
         wheelbase=wheelbase,
         track=track,
@@ -833,6 +908,8 @@ def generate_road(
         target_psd=spec.spatial_psd(synth.n),
         target_coherence=synth.coherence,
     )
+    road.__dict__["delayed_tracks"] = tracks[2:]  # fill the cache: same shift, no extra FFT
+    return road
 
 
 def generate_profile(
