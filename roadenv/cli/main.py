@@ -22,6 +22,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "roadenv.cli.table2",
     "roadenv.cli.plot_vehicle",
     "roadenv.cli.evaluate",
+    "roadenv.cli.tune",
 )
 
 

@@ -25,15 +25,23 @@ SHORT = {"episode_seconds": 3.0}
 
 @pytest.fixture(scope="module")
 def result_two_conditions():
-    agents = {name: make_agent(name) for name in ("skyhook", "lqr", "soft")}
     return evaluate(
-        agents,
+        _agents(),
         episodes=8,
         seed=0,
         conditions=[("C", 70.0), ("D", 50.0)],
         env_options=SHORT,
         progress=False,
     )
+
+
+def _agents() -> dict:
+    # Skyhook at a textbook comfort gain (the tuned one trades comfort for tyre load).
+    return {
+        "skyhook": make_agent("skyhook", c_sky=2500.0),
+        "lqr": make_agent("lqr"),
+        "soft": make_agent("soft"),
+    }
 
 
 def _single_env_metrics(agent, seed: int, **options) -> dict[str, float]:
@@ -103,9 +111,15 @@ def test_skyhook_beats_passive_on_comfort(result_two_conditions) -> None:
         assert np.all(sky < pas)
 
 
+def test_tuned_lqr_beats_passive_on_reward(result_two_conditions) -> None:
+    # Tuned on seeds 1000+, scored here on seeds 0..7 at the tuning condition.
+    st = result_two_conditions.condition("C", 70.0).stats["lqr"]["mean_reward"]
+    assert st.vs_passive_pct > 3.0 and st.p_value < 0.01
+
+
 def test_same_seed_same_numbers_and_common_roads(result_two_conditions) -> None:
     again = evaluate(
-        {"skyhook": make_agent("skyhook"), "lqr": make_agent("lqr"), "soft": make_agent("soft")},
+        _agents(),
         episodes=8,
         seed=0,
         conditions=[("C", 70.0), ("D", 50.0)],
