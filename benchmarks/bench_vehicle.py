@@ -30,7 +30,16 @@ TARGETS = {1: 50_000.0, 4096: 2_000_000.0}  # vehicle-steps/s on 2 cores
 
 
 def steps_per_second(batch: int, seconds: float, seed: int = 0) -> float:
-    """Vehicle-steps per second of ``core.advance`` for a batch of ``batch`` cars."""
+    """Vehicle-steps per wall-clock second of ``core.advance`` for ``batch`` cars."""
+    return measure(batch, seconds, seed)[0]
+
+
+def measure(batch: int, seconds: float, seed: int = 0) -> tuple[float, float]:
+    """(vehicle-steps per wall-clock second, per CPU second of this process).
+
+    On a loaded machine the second figure shows what the code does with the CPU time
+    it gets; the first is what a user sees.
+    """
     rng = np.random.default_rng(seed)
     p = VehicleParams()
     params = core.pack_params(p, batch)
@@ -44,6 +53,7 @@ def steps_per_second(batch: int, seconds: float, seed: int = 0) -> float:
     out = np.empty((batch, core.N_OUT))
     core.advance(state, c_act, params, options, cmds[0], roads[0], H, N_SUB, scratch, out)  # JIT
     n_calls = 0
+    c0 = time.process_time()
     t0 = time.perf_counter()
     deadline = t0 + seconds
     while True:
@@ -53,8 +63,9 @@ def steps_per_second(batch: int, seconds: float, seed: int = 0) -> float:
         now = time.perf_counter()
         if now >= deadline:
             break
+    cpu = time.process_time() - c0
     assert np.all(np.isfinite(state))
-    return batch * n_calls / (now - t0)
+    return batch * n_calls / (now - t0), batch * n_calls / max(cpu, 1e-9)
 
 
 def main() -> None:
@@ -63,15 +74,24 @@ def main() -> None:
     args = parser.parse_args()
     print(f"os.cpu_count() = {os.cpu_count()}, numba threads = {numba.get_num_threads()}")
     print(f"core.advance, n_sub = {N_SUB}, h = {H * 1e3:g} ms (one 10 ms control interval)")
+    print(f"load average before: {_load()}")
     rates = {}
     for batch in (1, 4096):
-        rates[batch] = steps_per_second(batch, args.seconds)
+        rates[batch], per_cpu = measure(batch, args.seconds)
         ok = "ok" if rates[batch] >= TARGETS[batch] else "BELOW TARGET"
         print(
             f"B = {batch:5d}: {rates[batch]:14,.0f} vehicle-steps/s "
-            f"(target {TARGETS[batch]:,.0f}: {ok})"
+            f"(target {TARGETS[batch]:,.0f}: {ok}); {per_cpu:,.0f} per CPU-second"
         )
     print(f"ratio B=4096 / B=1: {rates[4096] / rates[1]:.1f}")
+    print(f"numba threading layer: {numba.threading_layer()}; load average after: {_load()}")
+
+
+def _load() -> str:
+    try:
+        return " ".join(f"{x:.2f}" for x in os.getloadavg())
+    except OSError:
+        return "n/a"
 
 
 if __name__ == "__main__":
