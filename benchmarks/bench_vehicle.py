@@ -49,16 +49,15 @@ def measure(batch: int, seconds: float, seed: int = 0) -> tuple[float, float]:
     n_blocks = 64  # pre-drawn commands and roads, cycled
     cmds = rng.uniform(p.c_min, p.c_max, (n_blocks, batch, 4))
     roads = rng.normal(0.0, 0.01, (n_blocks, batch, 2 * N_SUB + 1, 4))
-    scratch = core.new_scratch(batch)
     out = np.empty((batch, core.N_OUT))
-    core.advance(state, c_act, params, options, cmds[0], roads[0], H, N_SUB, scratch, out)  # JIT
+    core.advance(state, c_act, params, options, cmds[0], roads[0], H, N_SUB, out)  # JIT
     n_calls = 0
     c0 = time.process_time()
     t0 = time.perf_counter()
     deadline = t0 + seconds
     while True:
         for k in range(n_blocks):
-            core.advance(state, c_act, params, options, cmds[k], roads[k], H, N_SUB, scratch, out)
+            core.advance(state, c_act, params, options, cmds[k], roads[k], H, N_SUB, out)
         n_calls += n_blocks
         now = time.perf_counter()
         if now >= deadline:

@@ -217,53 +217,14 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
             o[base + n_prev + j] = _track_at(road[b, 1], k[C_DX], xa)
 
 
-@nb.njit(cache=True)
-def _step_one(
-    b,
-    state,
-    c_act,
-    pos,
-    wk,
-    cnt,
-    params,
-    opts,
-    k,
-    sos,
-    road,
-    action,
-    scratch,
-    stages,
-    out,
-    obs,
-    terms,
-    flags,
-    noise,
-    scale,
+@nb.njit(cache=True, inline="always")
+def _end_of_step(
+    b, state, pos, wk, cnt, params, opts, k, sos, road, c_act, out, obs, terms, flags, noise, scale
 ):  # type: ignore[no-untyped-def]
-    n_sub = int(k[C_NSUB])
-    h = k[C_H]
-    cmin = k[C_CMIN]
-    span = k[C_CMAX] - cmin
-    c_cmd = scratch[b, 6, 0:4]
-    for i in range(4):
-        a = action[b, i]
-        if a > 1.0:
-            a = 1.0
-        elif a < -1.0:
-            a = -1.0
-        c_cmd[i] = cmin + 0.5 * (a + 1.0) * span
-    # Road heights at every RK4 stage time of this control step.
-    v = pos[b, 1]
-    st = stages[b]
-    for s in range(2 * n_sub + 1):
-        _wheel_heights(road[b], k[C_DX], pos[b, 0] + 0.5 * s * h * v, k[C_WHEELBASE], st[s])
-    vc.advance_one(state[b], c_act[b], params[b], opts, c_cmd, st, h, n_sub, scratch[b], out[b])
-    pos[b, 0] += n_sub * h * v
-    cnt[b, K_STEP] += 1
+    """Reward terms, episode end and observation of env b after its physics step."""
     r = out[b]
     p = params[b]
-    # Reward terms.
-    aw = sos_filter_sample(sos, wk, b, r[vc.OUT_HEAVE_ACC])
+    aw = sos_filter_sample(sos, wk, b, r[vc.OUT_HEAVE_ACC])  # ISO 2631-1 Wk, causal
     t = terms[b]
     t[T_WEIGHTED_ACC] = aw
     t[T_COMFORT] = k[C_W_COMFORT] * (aw / k[C_REF_COMFORT]) ** 2
@@ -290,6 +251,7 @@ def _step_one(
     t[T_TRAVEL] = k[C_W_TRAVEL] * 0.25 * travel / k[C_REF_TRAVEL] ** 2
     t[T_BUMP] = k[C_W_BUMP] * bump
     # Episode end.
+    cnt[b, K_STEP] += 1
     if airborne:
         cnt[b, K_AIRBORNE] += 1
     else:
@@ -305,6 +267,76 @@ def _step_one(
     _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale)
 
 
+@nb.njit(cache=True, inline="always")
+def _step_block(
+    blk,
+    state,
+    c_act,
+    pos,
+    wk,
+    cnt,
+    params,
+    opts,
+    k,
+    sos,
+    road,
+    action,
+    out,
+    obs,
+    terms,
+    flags,
+    noise,
+    scale,
+):  # type: ignore[no-untyped-def]
+    """One control step of the envs of block ``blk`` (BLOCK envs, SIMD over the block)."""
+    n_sub = int(k[C_NSUB])
+    h = k[C_H]
+    cmin = k[C_CMIN]
+    span = k[C_CMAX] - cmin
+    dx = k[C_DX]
+    wheelbase = k[C_WHEELBASE]
+    b0 = blk * vc.BLOCK
+    n = min(vc.BLOCK, state.shape[0] - b0)
+    xb, cb, pb, ccb, rb, ob, w = vc.new_block(2 * n_sub + 1)
+    vc.load_block(state, c_act, params, b0, n, xb, cb, pb)
+    for j in range(n):
+        b = b0 + j
+        for i in range(4):  # action in [-1, 1] (clipped) -> coefficient in [c_min, c_max]
+            ccb[i, j] = cmin + 0.5 * (min(max(action[b, i], -1.0), 1.0) + 1.0) * span
+        # Road under the wheels at every RK4 stage time; rear wheels one wheelbase back.
+        v = pos[b, 1]
+        for s in range(2 * n_sub + 1):
+            xs = pos[b, 0] + 0.5 * s * h * v
+            rb[s, 0, j] = _track_at(road[b, 0], dx, xs)
+            rb[s, 1, j] = _track_at(road[b, 1], dx, xs)
+            rb[s, 2, j] = _track_at(road[b, 0], dx, xs - wheelbase)
+            rb[s, 3, j] = _track_at(road[b, 1], dx, xs - wheelbase)
+    vc.advance_block(xb, cb, pb, opts, ccb, rb, h, n_sub, w, ob, n)
+    vc.store_block(state, c_act, out, b0, n, xb, cb, ob)
+    for j in range(n):
+        b = b0 + j
+        pos[b, 0] += n_sub * h * pos[b, 1]
+        _end_of_step(
+            b,
+            state,
+            pos,
+            wk,
+            cnt,
+            params,
+            opts,
+            k,
+            sos,
+            road,
+            c_act,
+            out,
+            obs,
+            terms,
+            flags,
+            noise,
+            scale,
+        )
+
+
 @nb.njit(cache=True)
 def _step_serial(
     state,
@@ -318,8 +350,6 @@ def _step_serial(
     sos,
     road,
     action,
-    scratch,
-    stages,
     out,
     obs,
     terms,
@@ -327,9 +357,9 @@ def _step_serial(
     noise,
     scale,
 ):  # type: ignore[no-untyped-def]
-    for b in range(state.shape[0]):
-        _step_one(
-            b,
+    for blk in range((state.shape[0] + vc.BLOCK - 1) // vc.BLOCK):
+        _step_block(
+            blk,
             state,
             c_act,
             pos,
@@ -341,8 +371,6 @@ def _step_serial(
             sos,
             road,
             action,
-            scratch,
-            stages,
             out,
             obs,
             terms,
@@ -365,8 +393,6 @@ def _step_parallel(
     sos,
     road,
     action,
-    scratch,
-    stages,
     out,
     obs,
     terms,
@@ -374,9 +400,9 @@ def _step_parallel(
     noise,
     scale,
 ):  # type: ignore[no-untyped-def]
-    for b in nb.prange(state.shape[0]):
-        _step_one(
-            b,
+    for blk in nb.prange((state.shape[0] + vc.BLOCK - 1) // vc.BLOCK):
+        _step_block(
+            blk,
             state,
             c_act,
             pos,
@@ -388,8 +414,6 @@ def _step_parallel(
             sos,
             road,
             action,
-            scratch,
-            stages,
             out,
             obs,
             terms,
@@ -401,7 +425,7 @@ def _step_parallel(
 
 @nb.njit(cache=True)
 def _reset_observe(
-    idx, state, c_act, pos, wk, params, opts, k, road, static_gain, scratch, out, obs, noise, scale
+    idx, state, c_act, pos, wk, params, opts, k, road, static_gain, out, obs, noise, scale
 ):  # type: ignore[no-untyped-def]
     """Place each car of ``idx`` in static equilibrium on its road and observe it.
 
@@ -416,7 +440,7 @@ def _reset_observe(
             for i in range(4):
                 acc += static_gain[j, i] * zr[i]
             state[b, j] = acc
-        vc.outputs(state[b], c_act[b], params[b], opts, zr, scratch[b, 0], out[b])
+        vc.outputs(state[b], c_act[b], params[b], opts, zr, out[b])
         _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale)
 
 
@@ -485,8 +509,6 @@ class RideCore:
         self.obs = np.zeros((b, self.obs_dim), dtype=np.float32)
         self.terms = np.zeros((b, N_TERMS))
         self.flags = np.zeros((b, N_FLAGS), dtype=np.bool_)
-        self._scratch = vc.new_scratch(b)
-        self._stages = np.zeros((b, 2 * cfg.substeps + 1, 4))
         self._action = np.zeros((b, 4))
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(b)]
 
@@ -559,8 +581,7 @@ class RideCore:
         self.state[idx] = 0.0
         _reset_observe(
             idx, self.state, self.c_act, self.pos, self.wk, self.params, self._opts, self._k,
-            self.road, self._static_gain, self._scratch, self.out, self.obs, self.noise,
-            self._scale,
+            self.road, self._static_gain, self.out, self.obs, self.noise, self._scale,
         )  # fmt: skip
 
     def step(self, actions: np.ndarray) -> None:
@@ -581,8 +602,8 @@ class RideCore:
         fn = _step_parallel if self.batch_size >= vc.PARALLEL_MIN_BATCH else _step_serial
         fn(
             self.state, self.c_act, self.pos, self.wk, self.counters, self.params, self._opts,
-            self._k, self._sos, self.road, self._action, self._scratch, self._stages, self.out,
-            self.obs, self.terms, self.flags, self.noise, self._scale,
+            self._k, self._sos, self.road, self._action, self.out, self.obs, self.terms,
+            self.flags, self.noise, self._scale,
         )  # fmt: skip
 
     # ----------------------------------------------------------------------------------

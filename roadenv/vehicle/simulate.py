@@ -20,7 +20,6 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -176,27 +175,6 @@ def _check_profile(profile: Any) -> tuple[NDArray[np.float64], NDArray[np.float6
 # ======================================================================================
 # Simulation
 # ======================================================================================
-@nb.njit(cache=True)
-def _series_with_states(x, c_act, p, o, c_cmd, road, t, scratch, out, states):  # type: ignore[no-untyped-def]
-    """core.simulate_series, also recording the state after every step.
-
-    The same driver as :func:`roadenv.vehicle.core.simulate_series` (the tests check
-    that the outputs agree bitwise); it only adds ``states`` (N, 14). No equation
-    lives here: every step is :func:`roadenv.vehicle.core.advance_one`.
-    """
-    n = t.shape[0]
-    stages = np.empty((3, 4))
-    core.outputs(x, c_act, p, o, road[0], scratch[0], out[0])
-    states[0, :] = x
-    for k in range(n - 1):
-        for i in range(4):
-            stages[0, i] = road[k, i]
-            stages[1, i] = 0.5 * (road[k, i] + road[k + 1, i])
-            stages[2, i] = road[k + 1, i]
-        core.advance_one(x, c_act, p, o, c_cmd[k], stages, t[k + 1] - t[k], 1, scratch, out[k + 1])
-        states[k + 1, :] = x
-
-
 def equilibrium_state(params: VehicleParams, road_heights: ArrayLike) -> NDArray[np.float64]:
     """Static equilibrium (14,) of the linear car standing on road heights (4,) [m].
 
@@ -271,8 +249,7 @@ def simulate(
     out = np.empty((n, core.N_OUT))
     states = np.empty((n, core.N_STATE))
     prow, orow = core.param_row(p), core.pack_options(opt)
-    scratch = core.new_scratch(1)[0]
-    _series_with_states(x, c_act, prow, orow, c_cmd, road, tf, scratch, out, states)
+    core.simulate_series(x, c_act, prow, orow, c_cmd, road, tf, out, states)
     energy = np.concatenate([[0.0], np.cumsum(out[1:, core.OUT_DAMPER_ENERGY])])
     if factor > 1:
         out, states, energy = out[::factor], states[::factor], energy[::factor]

@@ -446,9 +446,7 @@ def test_env_step_equals_vehicle_core_advance() -> None:
                 ),
             ]
         c_cmd = core.action_to_damping(a.astype(np.float64))
-        vc.advance_one(
-            x, c_act, core.params[0], core._opts, c_cmd, stages, h, n_sub, vc.new_scratch(1)[0], out
-        )
+        vc.advance_one(x, c_act, core.params[0], core._opts, c_cmd, stages, h, n_sub, out)
         env.step(a)
         np.testing.assert_array_equal(core.state[0], x)
         np.testing.assert_array_equal(core.out[0], out)

@@ -54,7 +54,6 @@ def drive(
         fixed = np.asarray(damping, dtype=float)
         cmd_fn = lambda k: fixed  # noqa: E731
     c_act = np.array(c0 if c0 is not None else cmd_fn(0), dtype=float, copy=True)
-    scratch = np.zeros((7, core.N_STATE))
     dt = n_sub * h
     t = dt * np.arange(n_steps + 1)
     states = np.empty((n_steps + 1, core.N_STATE))
@@ -62,12 +61,12 @@ def drive(
     cs = np.empty((n_steps + 1, 4))
     states[0] = x
     cs[0] = c_act
-    core.outputs(x, c_act, prow, o, road(t[:1])[0], np.zeros(core.N_STATE), outs[0])
+    core.outputs(x, c_act, prow, o, np.ascontiguousarray(road(t[:1])[0]), outs[0])
     stage_offsets = 0.5 * h * np.arange(2 * n_sub + 1)
     for k in range(n_steps):
         zr = np.ascontiguousarray(road(t[k] + stage_offsets))
         cmd = np.ascontiguousarray(cmd_fn(k), dtype=float)
-        core.advance_one(x, c_act, prow, o, cmd, zr, h, n_sub, scratch, outs[k + 1])
+        core.advance_one(x, c_act, prow, o, cmd, zr, h, n_sub, outs[k + 1])
         states[k + 1] = x
         cs[k + 1] = c_act
     return t, states, outs, cs

@@ -137,7 +137,7 @@ def test_damper_lag_is_an_exact_first_order_response() -> None:
 
 
 def test_batched_rows_equal_single_car_runs_bitwise() -> None:
-    b = 64
+    b = 4 * core.BLOCK + 7  # a ragged last block
     assert b >= core.PARALLEL_MIN_BATCH  # the parallel (prange) path
     rng = np.random.default_rng(9)
     options = core.pack_options(ALL_ON)
@@ -150,7 +150,7 @@ def test_batched_rows_equal_single_car_runs_bitwise() -> None:
     for _ in range(5):
         c_cmd = rng.uniform(P.c_min, P.c_max, (b, 4))
         road = rng.normal(0, 0.02, (b, 5, 4))
-        core.advance(state, c_act, params, options, c_cmd, road, 0.005, 2, core.new_scratch(b), out)
+        core.advance(state, c_act, params, options, c_cmd, road, 0.005, 2, out)
         for i in range(b):
             s, c = state1[i : i + 1], c_act1[i : i + 1]
             core.advance(
@@ -162,7 +162,6 @@ def test_batched_rows_equal_single_car_runs_bitwise() -> None:
                 road[i : i + 1],
                 0.005,
                 2,
-                core.new_scratch(1),
                 out1,
             )
             state1[i], c_act1[i] = s[0], c[0]

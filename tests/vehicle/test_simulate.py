@@ -13,7 +13,6 @@ from roadenv.vehicle import core, model
 from roadenv.vehicle.params import ModelOptions, VehicleParams
 from roadenv.vehicle.simulate import (
     Response,
-    _series_with_states,
     check_damping,
     equilibrium_state,
     ride_metrics,
@@ -42,7 +41,7 @@ def _phasor(t: np.ndarray, y: np.ndarray, freq: float) -> complex:
     return complex(coef[0] - 1j * coef[1])
 
 
-def test_driver_outputs_equal_core_simulate_series_bitwise() -> None:
+def test_simulate_series_equals_stepping_advance_one_bitwise() -> None:
     rng = np.random.default_rng(1)
     n = 500
     t = np.cumsum(rng.uniform(0.5e-3, 2e-3, n))  # non-uniform steps too
@@ -54,10 +53,14 @@ def test_driver_outputs_equal_core_simulate_series_bitwise() -> None:
     c1, c2 = P.passive_damping.copy(), P.passive_damping.copy()
     out1, out2 = np.empty((n, core.N_OUT)), np.empty((n, core.N_OUT))
     states = np.empty((n, 14))
-    core.simulate_series(x1, c1, prow, o, c_cmd, road, t, core.new_scratch(1)[0], out1)
-    _series_with_states(x2, c2, prow, o, c_cmd, road, t, core.new_scratch(1)[0], out2, states)
+    core.simulate_series(x1, c1, prow, o, c_cmd, road, t, out1, states)
+    core.outputs(x2, c2, prow, o, road[0].copy(), out2[0])
+    assert np.array_equal(states[0], x2)
+    for k in range(n - 1):
+        stages = np.ascontiguousarray([road[k], 0.5 * (road[k] + road[k + 1]), road[k + 1]])
+        core.advance_one(x2, c2, prow, o, c_cmd[k].copy(), stages, t[k + 1] - t[k], 1, out2[k + 1])
+        assert np.array_equal(states[k + 1], x2)
     assert np.array_equal(out1, out2) and np.array_equal(x1, x2) and np.array_equal(c1, c2)
-    assert np.array_equal(states[-1], x1)
 
 
 @pytest.mark.parametrize(("freq", "pattern"), [(1.2, "heave"), (4.0, "heave"), (10.5, "roll")])
