@@ -53,7 +53,7 @@ SEARCH_SPACE: dict[str, dict[str, list[Any]]] = {
     "sh_add": {"alpha": [TWO_PI * f for f in (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0)]},
     "lqr": {
         "comfort_gain": [0.25, 0.5, 1.0, 2.0, 4.0],
-        "control_weight": [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3],
+        "control_weight": [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0],
     },
 }
 #: Parameters bounded in [0, 1] (refined additively).

@@ -179,7 +179,7 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
     )
 
 
-def body_acc_psd(r: Rollout, nperseg: int = 256) -> tuple[np.ndarray, np.ndarray]:
+def body_acc_psd(r: Rollout, nperseg: int = 512) -> tuple[np.ndarray, np.ndarray]:
     """Welch PSD of the heave acceleration [(m/s^2)^2/Hz], averaged over full-length episodes.
 
     Episodes that ended early are left out (all of them if every episode did).

@@ -72,7 +72,7 @@ def plot_metrics_vs_passive(
                 width,
                 yerr=[lo, hi],
                 label=agent,
-                color=cmap(j % 10),
+                color=cmap(result.agents.index(agent) % 10),
                 capsize=1.5,
                 error_kw={"linewidth": 0.6},
             )

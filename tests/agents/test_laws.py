@@ -169,3 +169,21 @@ def test_vehicle_range_from_params() -> None:
     sky = make_agent("skyhook", params=p, c_sky=2000.0)
     a, _ = sky.predict(sensors(v_s=0.1, v_r=0.1))
     np.testing.assert_allclose(action_to_damping(a, p), 2000.0, rtol=1e-4)
+
+
+def test_committed_tuned_gains_are_consistent() -> None:
+    import json
+
+    from agents.registry import GAIN_NAMES, TUNED_GAINS_PATH
+    from roadenv.evaluation.seeds import TUNING_SEEDS
+
+    doc = json.loads(TUNED_GAINS_PATH.read_text())
+    assert set(doc["gains"]) == set(GAIN_NAMES)
+    for name, gains in doc["gains"].items():
+        assert set(gains) == set(GAIN_NAMES[name])
+        assert make_agent(name).gains() == {**make_agent(name, tuned=False).gains(), **gains}
+    lo, hi = doc["seeds"]
+    assert TUNING_SEEDS.start <= lo <= hi < TUNING_SEEDS.stop
+    # Every tuned law scored at least as well as with its default gains.
+    for score in doc["scores"].values():
+        assert score["mean_reward"] >= score["default_gains_mean_reward"]

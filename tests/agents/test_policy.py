@@ -1,0 +1,128 @@
+"""Loading SB3 runs: model.zip + config.json + optional vecnormalize.pkl; clear errors."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents import load_policy
+from agents.policy import check_policy_path
+
+pytest.importorskip("stable_baselines3")
+
+
+def _make_run(root: Path, algo: str = "ppo", normalize: bool = True) -> Path:
+    """A tiny untrained run directory as train.py would write it."""
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from roadenv.envs.sb3 import RoadRideSB3VecEnv
+
+    env_kwargs = {"episode_seconds": 0.5}
+    venv = RoadRideSB3VecEnv(2, **env_kwargs)
+    run = root / f"{algo}_run"
+    run.mkdir()
+    if normalize:
+        venv = VecNormalize(venv, norm_reward=False, clip_obs=5.0)
+        venv.reset()
+        for _ in range(20):  # gather observation statistics
+            venv.step(np.zeros((2, 4), dtype=np.float32))
+        venv.save(str(run / "vecnormalize.pkl"))
+    if algo == "ppo":
+        model = PPO("MlpPolicy", venv, n_steps=8, batch_size=8, seed=0, device="cpu")
+    else:
+        model = SAC("MlpPolicy", venv, buffer_size=100, learning_starts=0, seed=0, device="cpu")
+    model.save(str(run / "model.zip"))
+    (run / "config.json").write_text(json.dumps({"algo": algo, "env_kwargs": env_kwargs}))
+    return run
+
+
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory) -> Path:
+    return _make_run(tmp_path_factory.mktemp("runs"))
+
+
+def test_load_run_directory_and_zip(ppo_run: Path) -> None:
+    import pickle
+
+    pol = load_policy(ppo_run)
+    assert pol.name == "ppo_run"
+    assert pol.env_options == {"episode_seconds": 0.5}
+    assert pol.vecnormalize is not None
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(5, 22)).astype(np.float32) * 3.0
+    actions, state = pol.predict(obs)
+    assert actions.shape == (5, 4) and actions.dtype == np.float32
+    assert np.all(np.abs(actions) <= 1.0)
+    # The same as SB3's own VecNormalize + model.predict.
+    with open(ppo_run / "vecnormalize.pkl", "rb") as fh:
+        vn = pickle.load(fh)
+    want, _ = pol.model.predict(vn.normalize_obs(obs), deterministic=True)
+    np.testing.assert_allclose(actions, np.clip(want, -1, 1), rtol=1e-6)
+    single, _ = pol.predict(obs[0])
+    assert single.shape == (4,)
+    np.testing.assert_allclose(single, actions[0], rtol=1e-6)
+    again = load_policy(ppo_run / "model.zip", name="ppo")
+    assert again.name == "ppo"
+    np.testing.assert_array_equal(again.predict(obs)[0], actions)
+
+
+def test_sac_without_vecnormalize(tmp_path: Path) -> None:
+    run = _make_run(tmp_path, algo="sac", normalize=False)
+    pol = load_policy(run)
+    assert pol.vecnormalize is None
+    obs = np.zeros((3, 22), dtype=np.float32)
+    actions, _ = pol.predict(obs)
+    assert actions.shape == (3, 4) and actions.dtype == np.float32
+
+
+def test_policy_in_the_harness(ppo_run: Path) -> None:
+    from roadenv.evaluation import evaluate
+
+    res = evaluate(
+        {"ppo": load_policy(ppo_run)},
+        episodes=2,
+        env_options={"episode_seconds": 0.5},
+        progress=False,
+    )
+    cond = res.conditions[0]
+    assert cond.roads_match
+    assert cond.per_episode["ppo"]["mean_reward"].shape == (2,)
+
+
+def test_bad_paths_are_clear_errors(tmp_path: Path, ppo_run: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        load_policy(tmp_path / "nope")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    with pytest.raises(FileNotFoundError, match="no model.zip"):
+        load_policy(empty)
+    # Corrupted zip: not a zip at all.
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "model.zip").write_bytes(b"not a zip file")
+    (bad / "config.json").write_text('{"algo": "ppo", "env_kwargs": {}}')
+    with pytest.raises(ValueError, match=str(bad / "model.zip").replace("\\", "\\\\")):
+        load_policy(bad)
+    # A zip that is not an SB3 model.
+    (bad / "model.zip").unlink()
+    with zipfile.ZipFile(bad / "model.zip", "w") as zf:
+        zf.writestr("hello.txt", "hi")
+    with pytest.raises(ValueError, match="cannot load"):
+        load_policy(bad)
+    # No or malformed config.
+    (bad / "config.json").unlink()
+    with pytest.raises(FileNotFoundError, match="no config.json"):
+        check_policy_path(bad)
+    (bad / "config.json").write_text('{"algo": "dqn"}')
+    with pytest.raises(ValueError, match="'algo' must be one of ppo, sac"):
+        check_policy_path(bad)
+    (bad / "config.json").write_text("{oops")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        check_policy_path(bad)
+    with pytest.raises(ValueError, match=r"\.zip"):
+        load_policy(ppo_run / "config.json")
