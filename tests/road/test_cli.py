@@ -127,6 +127,9 @@ def test_plot_road(tmp_path: Path) -> None:
         "road_fig08_psd_uncompensated.png",
         "road_fig11_psd_compensated.png",
     } <= names
+    # one file for each of the paper's Figures 1-3, 5-8 and 10-15
+    numbers = {int(n[len("road_fig") :][:2]) for n in names if n.startswith("road_fig")}
+    assert {1, 2, 3, 5, 6, 7, 8, 10, 11, 12, 13, 14, 15} <= numbers
     assert not [p for p in (tmp_path / "figs").iterdir() if p.name.startswith(".")]
 
 
@@ -135,3 +138,82 @@ def test_plot_road_bad_out(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     f.write_text("x")
     assert main(["plot-road", "--out", str(f)]) == 2
     assert "directory" in capsys.readouterr().err
+
+
+def _road(tmp_path: Path, name: str, *args: str):
+    out = tmp_path / name
+    assert main(["road", *args, "--out", str(out)]) == 0
+    return load_road(out), np.load(out)
+
+
+def test_road_defaults_axes_and_targets(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Defaults: class C, 70 km/h, fs 1000 Hz, Ammon coherence for track 1.61 m, rear 2.97 m."""
+    from roadenv.road.coherence import ammon_coherence
+    from roadenv.road.iso8608 import RoadSpectrum
+
+    prof, npz = _road(tmp_path, "d.npz", "--duration", "2", "--seed", "1")
+    v = 70 / 3.6
+    np.testing.assert_allclose(npz["t"], np.arange(2000) / 1000.0, rtol=0, atol=1e-12)
+    # x is the front-axle distance: x = x0 + V t, starting at least one wheelbase in
+    np.testing.assert_allclose(npz["x"], npz["x"][0] + v * npz["t"], rtol=0, atol=1e-9)
+    assert 2.97 <= npz["x"][0] < 2.97 + v / 1000.0 + 1e-12
+    n = npz["target_n"]
+    assert n.min() >= 0.011 and n.max() <= 2.83 and n.size > 100
+    spec = RoadSpectrum.from_class("C")
+    np.testing.assert_allclose(npz["target_psd"], spec.spatial_psd(n), rtol=1e-12)
+    np.testing.assert_allclose(npz["target_coherence"], ammon_coherence(n, "C", 1.61), rtol=1e-12)
+    # rear wheels: the front track one wheelbase (2.97 m = 152.7 samples) later, within a sample
+    from roadenv.road.estimate import delay_estimate
+
+    for lead, lag in ((0, 2), (1, 3)):
+        d = delay_estimate(prof.heights[lead], prof.heights[lag], 1e-3, max_lag=0.5)
+        assert abs(d - 2.97 / v) < 1e-3
+
+
+def test_road_class_track_and_coherence_options_reach_the_file(tmp_path: Path) -> None:
+    from roadenv.road.coherence import ammon_coherence
+    from roadenv.road.iso8608 import RoadSpectrum
+
+    _, npz = _road(tmp_path, "e.npz", "--road-class", "E", "--track", "2.0", "--duration", "1")
+    n = npz["target_n"]
+    np.testing.assert_allclose(
+        npz["target_psd"], RoadSpectrum.from_class("E").spatial_psd(n), rtol=1e-12
+    )
+    np.testing.assert_allclose(npz["target_coherence"], ammon_coherence(n, "E", 2.0), rtol=1e-12)
+    prof, npz = _road(tmp_path, "none.npz", "--coherence", "none", "--duration", "30")
+    np.testing.assert_array_equal(npz["target_coherence"], 0.0)
+    assert abs(np.corrcoef(prof.heights[0], prof.heights[1])[0, 1]) < 0.3
+    prof, npz = _road(tmp_path, "full.npz", "--coherence", "full", "--duration", "1")
+    np.testing.assert_array_equal(npz["target_coherence"], 1.0)
+    np.testing.assert_allclose(prof.heights[1], prof.heights[0], rtol=0, atol=1e-15)
+
+
+def test_road_no_compensation_flag(tmp_path: Path) -> None:
+    """--no-compensation: same left track, right track far below ISO at high wavenumbers.
+
+    60 s at 70 km/h (1167 m), Welch segment 4096 samples, band 1 to 2.83 cycles/m,
+    where coh^2 < 0.002 (class C, 1.61 m). Measured against ISO: compensated tracks
+    within 0.06 dB, uncompensated FR and RR -34.1 dB.
+    """
+    from roadenv.road.estimate import band_psd_error_db, temporal_psd_welch
+    from roadenv.road.iso8608 import RoadSpectrum
+
+    args = ("--duration", "60", "--seed", "7")
+    comp, _ = _road(tmp_path, "c.npz", *args)
+    unc, _ = _road(tmp_path, "u.npz", *args, "--no-compensation")
+    np.testing.assert_array_equal(comp.heights[[0, 2]], unc.heights[[0, 2]])  # left unchanged
+    assert not np.allclose(comp.heights[1], unc.heights[1])
+    spec, v = RoadSpectrum.from_class("C"), 70 / 3.6
+
+    def err_db(z: np.ndarray) -> float:
+        f, p = temporal_psd_welch(z, 1000.0, nperseg=4096)
+        _, err = band_psd_error_db(
+            f, p, lambda ff: spec.temporal_psd(ff, v), f_lo=1.0 * v, f_hi=2.83 * v
+        )
+        return float(err[0])
+
+    for i in range(4):
+        assert abs(err_db(comp.heights[i])) < 1.0, i
+    assert abs(err_db(unc.heights[0])) < 1.0
+    assert err_db(unc.heights[1]) < -20.0
+    assert err_db(unc.heights[3]) < -20.0

@@ -19,6 +19,7 @@ from roadenv.road.estimate import (
     band_psd_error_db,
     coherence_estimate,
     delay_estimate,
+    rms_height,
     spatial_psd_welch,
     temporal_psd_welch,
 )
@@ -169,3 +170,20 @@ def test_harmonic_superposition_same_psd() -> None:
             _, err = band_psd_error_db(f, p, C.spatial_psd, f_lo=0.02, f_hi=C.n_max, n_bands=8)
             assert np.max(np.abs(err)) < 1.0, err
     assert np.std(lr[0]) == pytest.approx(C.rms_height(), rel=0.15)
+
+
+def test_rms_height_estimator() -> None:
+    """RMS about the mean: a sine of amplitude a on an offset gives a / sqrt(2); a road its class value."""
+    x = np.arange(10_000) * 0.01
+    assert rms_height(0.3 + 0.004 * np.sin(2 * np.pi * x)) == pytest.approx(
+        0.004 / np.sqrt(2), rel=1e-9
+    )
+    assert rms_height(np.full(5, 2.0)) == 0.0
+    road = generate_road(0, road_class="C", length_m=N_LONG * DX, dx=DX)
+    # class C over the band: 15.2 mm (domain facts); a 52 km road within 1 %
+    assert rms_height(road.left) == pytest.approx(C.rms_height(), rel=0.01)
+    assert rms_height(road.right) == pytest.approx(C.rms_height(), rel=0.01)
+    with pytest.raises(ValueError, match="z"):
+        rms_height([0.0, np.nan, 1.0])
+    with pytest.raises(ValueError, match="z"):
+        rms_height([])
