@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from roadenv.cli.main import main
+from roadenv.comfort import vdv, weighted_rms
 from roadenv.road.generate import generate_profile
 from roadenv.road.io import load_road, save_profile
 from roadenv.vehicle.params import VehicleParams
@@ -35,13 +36,31 @@ def test_simulate_writes_response_and_metrics(road_file: Path, tmp_path: Path, c
         assert z["t"].shape == z["body_acc"].shape == z["pitch"].shape == z["roll"].shape == (n,)
         assert z["tire_force"].shape == z["deflection"].shape == (4, n)
         ref = simulate(profile, VehicleParams().passive_damping)
-        np.testing.assert_array_equal(z["body_acc"], ref.body_acc)
-        np.testing.assert_array_equal(z["tire_force"], ref.tire_force)
+        np.testing.assert_array_equal(z["t"], profile.t)
+        for name in ("body_acc", "pitch", "roll", "tire_force", "deflection"):
+            np.testing.assert_array_equal(z[name], getattr(ref, name), err_msg=name)
+        assert np.abs(z["roll"]).max() > 0 and np.abs(z["tire_force"]).max() > 100.0
     metrics = json.loads(js.read_text())
     expected = ride_metrics(ref)
     for key in ("body_acc_rms", "body_acc_weighted_rms", "vdv", "pitch_rms", "roll_rms"):
         assert metrics[key] == pytest.approx(expected[key], rel=1e-12)
-    assert len(metrics["tire_force_rms"]) == len(metrics["deflection_rms"]) == 4
+    for key in ("tire_force_rms", "deflection_rms"):
+        assert len(metrics[key]) == 4
+        np.testing.assert_allclose(metrics[key], expected[key], rtol=1e-12)
+    # the RMS values are those of the written signals (no --skip: the whole record)
+    with np.load(out) as z:
+        for key, name in (("tire_force_rms", "tire_force"), ("deflection_rms", "deflection")):
+            rms = np.sqrt(np.mean(z[name] ** 2, axis=1))
+            np.testing.assert_allclose(metrics[key], rms, rtol=1e-9)
+        assert metrics["body_acc_rms"] == pytest.approx(np.sqrt(np.mean(z["body_acc"] ** 2)))
+        assert metrics["pitch_rms"] == pytest.approx(np.sqrt(np.mean(z["pitch"] ** 2)))
+        assert metrics["roll_rms"] == pytest.approx(np.sqrt(np.mean(z["roll"] ** 2)))
+        fs = 1.0 / (z["t"][1] - z["t"][0])
+        assert metrics["body_acc_weighted_rms"] == pytest.approx(
+            weighted_rms(z["body_acc"], fs, kind="k"), rel=1e-9
+        )
+        assert metrics["vdv"] == pytest.approx(vdv(z["body_acc"], fs, kind="k"), rel=1e-9)
+        assert metrics["body_acc_weighted_rms"] < metrics["body_acc_rms"]  # Wk < 1 below 4 Hz
     assert metrics["damping"] == [2300.0, 2300.0, 2400.0, 2400.0]
     assert not list(tmp_path.glob(".*tmp*"))  # no temporary left behind
 
@@ -101,3 +120,26 @@ def test_bad_road_content_is_rejected(tmp_path: Path) -> None:
     bad.write_text("t,x,FL,FR,RL,RR\n0,0,0,0,0,0\n0.2,1,0,0,0,0\n0.1,2,0,0,0,0\n")
     assert main(["simulate", "--road", str(bad), "--damping", "1000", "--out", str(out)]) == 2
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("t,x,FL,FR,RL\n0,0,0,0,0\n0.1,1,0,0,0\n", "RR"),
+        ("x,z_left\n0,0\n0.05,0\n", "z_right"),
+        ("t,x,FL,FR,RL,RR\n0,0,0,0,0,0\n0.1,1,inf,0,0,0\n0.2,2,0,0,0,0\n", "infinite"),
+        ("t,x,FL,FR,RL,RR\n0,0,0,0,0,0\n0.2,1,0,0,0,0\n0.1,2,0,0,0,0\n", "increasing"),
+    ],
+)
+def test_bad_road_file_is_one_line_naming_the_problem(
+    tmp_path: Path, capsys, text: str, message: str
+) -> None:
+    road = tmp_path / "bad.csv"
+    road.write_text(text)
+    out, js = tmp_path / "r.npz", tmp_path / "m.json"
+    argv = ["simulate", "--road", str(road), "--damping", "1000", "--speed-kmh", "36"]
+    assert main([*argv, "--out", str(out), "--json", str(js)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("roadenv simulate: error") and message in err
+    assert "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv"]

@@ -66,3 +66,30 @@ def test_static_loads_and_damping_ratio() -> None:
     assert math.isclose(p.static_tyre_load.sum(), total, rel_tol=1e-12)
     np.testing.assert_allclose(p.damping_ratio, 0.30, atol=0.01)
     assert p.half_track == 0.805 and p.wheelbase == pytest.approx(2.97)
+
+
+def test_defaults_are_table_1() -> None:
+    """Seed paper Table 1 (C-class sedan), the damping the paper omits, and the half track."""
+    p = VehicleParams()
+    table_1 = {
+        "sprung_mass": 2110.0,
+        "unsprung_mass_front": 58.3,
+        "unsprung_mass_rear": 63.3,
+        "tyre_stiffness_front": 235000.0,
+        "tyre_stiffness_rear": 235000.0,
+        "spring_stiffness_front": 27500.0,
+        "spring_stiffness_rear": 31300.0,
+        "cg_to_front_axle": 1.455,
+        "cg_to_rear_axle": 1.515,
+        "track": 1.610,
+        "roll_inertia": 710.1,
+        "pitch_inertia": 3668.5,
+    }
+    for name, value in table_1.items():
+        assert getattr(p, name) == value, name
+    assert p.half_track == pytest.approx(1.610 / 2)
+    # not in the paper (docs/vehicle.md): passive ~2300 / 2400 N s/m, range ~300 to 5000 N s/m
+    np.testing.assert_array_equal(p.passive_damping, [2300.0, 2300.0, 2400.0, 2400.0])
+    assert (p.c_min, p.c_max) == (300.0, 5000.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        p.sprung_mass = 1000.0  # type: ignore[misc]
