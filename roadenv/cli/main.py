@@ -13,6 +13,7 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 #: Subcommand modules, in the order ``roadenv --help`` lists them.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -26,8 +27,20 @@ COMMAND_MODULES: tuple[str, ...] = (
 )
 
 
+class OneLineErrorParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one line on stderr (exit code 2).
+
+    argparse's default prints the whole usage block before the error; here an unknown
+    choice, a value that is not a number or a missing option is one line, like the
+    ``ValueError`` messages of the commands. Subparsers inherit the class.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineErrorParser(
         prog="roadenv",
         description="Four-wheel ISO 8608 roads, a 7-DOF ride model and the RoadRide-v0 benchmark.",
     )

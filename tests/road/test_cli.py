@@ -217,3 +217,32 @@ def test_road_no_compensation_flag(tmp_path: Path) -> None:
     assert abs(err_db(unc.heights[0])) < 1.0
     assert err_db(unc.heights[1]) < -20.0
     assert err_db(unc.heights[3]) < -20.0
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["--road-class", "Z"], "--road-class: invalid choice: 'Z'"),
+        (["--coherence", "isotropicish"], "--coherence: invalid choice"),
+        (["--speed-kmh", "fast"], "--speed-kmh: invalid float value"),
+        (["--fs", "1e"], "--fs: invalid float value"),
+    ],
+)
+def test_road_usage_errors_are_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], match: str
+) -> None:
+    """An unknown class or a value that is not a number: one line, exit 2, nothing written."""
+    with pytest.raises(SystemExit) as exc:
+        main(["road", *args, "--out", str(tmp_path / "r.npz")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("roadenv road: error: ") and match in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_missing_out_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["road"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "required: --out" in err
