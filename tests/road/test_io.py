@@ -123,3 +123,25 @@ def test_bad_paths(tmp_path: Path, profile) -> None:
     with pytest.raises(ValueError, match="speed_kmh"):
         load_road(tmp_path / "absent.npz", speed_kmh=-3.0)
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".csv"])
+def test_failed_write_leaves_old_file_and_no_temporary(
+    tmp_path: Path, profile, monkeypatch: pytest.MonkeyPatch, suffix: str
+) -> None:
+    """A writer that fails half-way: the previous file is untouched, no temporary is left."""
+    import roadenv.road.io as road_io
+
+    target = tmp_path / f"r{suffix}"
+    target.write_bytes(b"previous content")
+
+    def half_write(fh, *args, **kwargs) -> None:
+        fh.write(b"half" if "b" in getattr(fh, "mode", "") else "half")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(road_io.np, "savez", half_write)
+    monkeypatch.setattr(road_io.np, "savetxt", half_write)
+    with pytest.raises(OSError, match="disk full"):
+        save_profile(target, profile)
+    assert target.read_bytes() == b"previous content"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
