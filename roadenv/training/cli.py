@@ -1,0 +1,299 @@
+"""The command line of ``train.py``: parse, train (or resume), evaluate, print the table.
+
+``python train.py`` with no arguments trains PPO (preset ``ppo-default``) at the
+default condition (ISO class C, 70 km/h), then evaluates it against nominal
+passive dampers and the best classical law on the held-out test roads 0..49.
+Every error (a bad option, an existing run directory, a mismatched or corrupted
+checkpoint) is one line on stderr and exit code 2; SIGINT/SIGTERM during training
+write a checkpoint and exit with 130/143.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from roadenv.training.checkpoint import CheckpointError
+from roadenv.training.config import (
+    RunOptions,
+    TrainConfig,
+    make_train_config,
+    parse_env_kwargs,
+    parse_env_value,
+)
+from roadenv.training.presets import ALGOS, PRESETS
+
+PROG = "train.py"
+DEFAULT_RUNS = Path("runs")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser; every default is None so explicit values can be told apart."""
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description=(
+            "Train PPO or SAC on RoadRide-v0 (native SB3 VecEnv, VecNormalize), then evaluate "
+            "the policy against nominal passive dampers and the best classical law on held-out "
+            "roads. With no arguments: PPO, preset ppo-default, class C at 70 km/h."
+        ),
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    g = p.add_argument_group("what to train (must match the saved run on --resume)")
+    g.add_argument(
+        "--algo", choices=ALGOS, default=None, help="algorithm (default: the preset's, else ppo)"
+    )
+    g.add_argument(
+        "--preset",
+        choices=list(PRESETS),
+        default=None,
+        help="hyperparameter preset (default: ppo-default / sac-default)",
+    )
+    g.add_argument(
+        "--timesteps",
+        type=int,
+        default=None,
+        help="training budget in env steps (default: the preset's)",
+    )
+    g.add_argument(
+        "--n-envs", type=int, default=None, help="parallel training envs (default: the preset's)"
+    )
+    g.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="run seed (default 0); training roads 1,000,000 + 1,000 * seed + i",
+    )
+    g.add_argument(
+        "--road-class",
+        default=None,
+        help="ISO 8608 class, or a comma-separated set to draw from (B,C,D)",
+    )
+    g.add_argument("--speed-kmh", default=None, help="speed [km/h], or LO,HI to draw from")
+    g.add_argument("--obs-mode", choices=("sensors", "full"), default=None, help="observation mode")
+    g.add_argument(
+        "--env-kwarg",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="any RoadRide-v0 option, typed by the option (repeatable), e.g. damper_lag=0.02, "
+        "sensor_noise=0.1, payload_kg=0,300, vehicle.c_max=4000",
+    )
+    r = p.add_argument_group("run directory")
+    r.add_argument("--run-dir", default=None, help="run directory (default runs/PRESET-seedSEED)")
+    r.add_argument(
+        "--resume",
+        default=None,
+        metavar="RUN_DIR",
+        help="continue the run in RUN_DIR from its last checkpoint",
+    )
+    r.add_argument("--overwrite", action="store_true", help="replace an existing run in --run-dir")
+    o = p.add_argument_group("checkpoints, evaluation and logging (may change on --resume)")
+    o.add_argument(
+        "--checkpoint-freq",
+        type=int,
+        default=None,
+        help="env steps between checkpoints (default 100000; 0: only at the end)",
+    )
+    o.add_argument(
+        "--eval-freq",
+        type=int,
+        default=None,
+        help="env steps between validation evaluations (default 0: none)",
+    )
+    o.add_argument(
+        "--eval-val-episodes",
+        type=int,
+        default=None,
+        help="validation roads per periodic evaluation (default 16)",
+    )
+    o.add_argument(
+        "--eval-episodes",
+        type=int,
+        default=None,
+        help="test roads of the final evaluation (default 50; 0: skip)",
+    )
+    o.add_argument(
+        "--eval-seed",
+        type=int,
+        default=None,
+        help="road seed of the first test episode (default 0)",
+    )
+    o.add_argument(
+        "--baselines",
+        default=None,
+        help="comma-separated classical laws of the final table besides passive; 'auto' = the best by mean reward (default)",
+    )
+    o.add_argument(
+        "--tensorboard",
+        action="store_true",
+        default=None,
+        help="TensorBoard logs in RUN_DIR/tensorboard",
+    )
+    o.add_argument("--no-progress", action="store_true", help="no progress bars")
+    o.add_argument("--verbose", type=int, choices=(0, 1), default=None, help="SB3 verbosity")
+    return p
+
+
+def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """Env options of ``--road-class``, ``--speed-kmh``, ``--obs-mode`` and ``--env-kwarg``."""
+    kw = parse_env_kwargs(list(args.env_kwarg))
+    for key, raw in (
+        ("road_class", args.road_class),
+        ("speed_kmh", args.speed_kmh),
+        ("obs_mode", args.obs_mode),
+    ):
+        if raw is not None:
+            if key in kw:
+                raise ValueError(
+                    f"{key} is given both as --{key.replace('_', '-')} and as --env-kwarg"
+                )
+            kw[key] = parse_env_value(key, str(raw))
+    return kw
+
+
+def _training_args_given(args: argparse.Namespace) -> bool:
+    names = ("algo", "preset", "timesteps", "n_envs", "seed", "road_class", "speed_kmh", "obs_mode")
+    return any(getattr(args, n) is not None for n in names) or bool(args.env_kwarg)
+
+
+def options_from_args(args: argparse.Namespace, base: RunOptions | None = None) -> RunOptions:
+    """RunOptions: explicit arguments over ``base`` (the saved options on resume) over defaults."""
+    import dataclasses
+
+    b = base or RunOptions()
+    kw: dict[str, Any] = {}
+    for name in (
+        "checkpoint_freq",
+        "eval_freq",
+        "eval_val_episodes",
+        "eval_episodes",
+        "eval_seed",
+        "verbose",
+    ):
+        v = getattr(args, name)
+        if v is not None:
+            kw[name] = v
+    if args.baselines is not None:
+        names = tuple(x.strip() for x in args.baselines.split(",") if x.strip())
+        if not names:
+            raise ValueError("--baselines must name at least one law or 'auto'")
+        from agents import check_agent_name
+
+        for n in names:
+            if n != "auto":
+                check_agent_name(n)
+        kw["baselines"] = names
+    if args.tensorboard:
+        kw["tensorboard"] = True
+    kw["progress_bar"] = not args.no_progress
+    return dataclasses.replace(b, **kw)
+
+
+def _saved_options(doc: dict[str, Any]) -> RunOptions:
+    saved = dict(doc.get("options") or {})
+    fields = {f for f in RunOptions.__dataclass_fields__}
+    kw = {k: v for k, v in saved.items() if k in fields}
+    if "baselines" in kw:
+        kw["baselines"] = tuple(kw["baselines"])
+    try:
+        return RunOptions(**kw)
+    except (TypeError, ValueError):
+        return RunOptions()
+
+
+def resolve(args: argparse.Namespace) -> tuple[TrainConfig, RunOptions, Path, bool]:
+    """(config, options, run directory, resume?) from the parsed arguments."""
+    from roadenv.training.run import check_resume_config, read_saved_config
+
+    if args.resume is not None:
+        run_dir = Path(args.resume)
+        if args.run_dir is not None and Path(args.run_dir).resolve() != run_dir.resolve():
+            raise ValueError("give the run directory once: --resume RUN_DIR (without --run-dir)")
+        if args.overwrite:
+            raise ValueError("--overwrite and --resume exclude each other")
+        saved, doc = read_saved_config(run_dir)
+        wanted = None
+        if _training_args_given(args):
+            from roadenv.training.presets import get_preset
+
+            wanted = TrainConfig(
+                algo=args.algo or saved.algo,
+                preset=get_preset(args.preset) if args.preset is not None else saved.preset,
+                env_kwargs={**saved.env_kwargs, **env_kwargs_from_args(args)},
+                seed=args.seed if args.seed is not None else saved.seed,
+                timesteps=args.timesteps if args.timesteps is not None else saved.timesteps,
+                n_envs=args.n_envs if args.n_envs is not None else saved.n_envs,
+            )
+        config = check_resume_config(run_dir, wanted)
+        return config, options_from_args(args, _saved_options(doc)), run_dir, True
+    config = make_train_config(
+        args.algo,
+        args.preset,
+        env_kwargs=env_kwargs_from_args(args),
+        seed=args.seed if args.seed is not None else 0,
+        timesteps=args.timesteps,
+        n_envs=args.n_envs,
+    )
+    run_dir = (
+        Path(args.run_dir)
+        if args.run_dir is not None
+        else DEFAULT_RUNS / f"{config.preset.name}-seed{config.seed}"
+    )
+    return config, options_from_args(args), run_dir, False
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``train.py``; returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(argv)
+    try:
+        return _main(args, argv)
+    except (ValueError, TypeError, FileNotFoundError, CheckpointError, PermissionError) as exc:
+        msg = " ".join(str(exc).split())
+        print(f"{PROG}: error: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(args: argparse.Namespace, argv: list[str]) -> int:
+    import warnings
+
+    warnings.filterwarnings("ignore", message="The `render_mode` attribute")
+    config, options, run_dir, resume = resolve(args)
+    from roadenv.training.run import train
+
+    command = shlex.join(["python", PROG, *argv])
+    result = train(
+        config, options, run_dir, resume=resume, overwrite=args.overwrite, command=command
+    )
+    if not result.completed:
+        return 128 + int(result.interrupted or 0)
+    print(
+        f"trained {result.num_timesteps:,} steps in {result.total_seconds:.0f} s "
+        f"({result.steps_per_second:,.0f} steps/s this session); model: {run_dir / 'model.zip'}"
+    )
+    from roadenv.training.plots import plot_learning_curve
+
+    title = f"{config.algo.upper()} ({config.preset.name}, seed {config.seed})"
+    plot_learning_curve(run_dir, title=title)
+    if options.eval_episodes == 0:
+        return 0
+    from roadenv.training.evaluation import evaluate_run
+
+    res, check = evaluate_run(run_dir, config, options)
+    print(res.to_markdown())
+    refs: dict[str, float] = {}
+    if check is not None:
+        print("targets (C, 70 km/h):")
+        for line in check.lines():
+            print(f"  {line}")
+        refs = {"passive": check.reward_passive, check.best_classical: check.reward_best_classical}
+    plot_learning_curve(run_dir, title=title, references=refs)
+    print(f"evaluation: {run_dir / 'eval'}; learning curve: {run_dir / 'learning_curve.png'}")
+    return 0

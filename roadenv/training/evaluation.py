@@ -1,0 +1,203 @@
+"""The final evaluation of a run: the trained policy against passive and the best classical law.
+
+Uses the project's harness (:func:`roadenv.evaluation.evaluate`) on held-out test
+roads (``eval_seed`` .. ``eval_seed + episodes - 1``, by default 0..49; training
+roads are 1,000,000 and up) and the policy as :func:`agents.load_policy` loads it
+from the run directory, i.e. exactly what ``roadenv evaluate --model RUN_DIR`` sees.
+Writes ``RUN_DIR/eval/results.{md,csv,json}`` (and the harness's other files) and
+``RUN_DIR/eval/targets.json``, the check of the project's targets for a shipped policy.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from roadenv._io import atomic_write_text
+from roadenv.training.config import RunOptions, TrainConfig
+
+EVAL_DIR = "eval"
+TARGETS_JSON = "targets.json"
+#: Targets of a shipped policy at C, 70 km/h (README, issue #6).
+COMFORT_TARGET_PCT = -15.0  # Wk-weighted RMS body acceleration vs passive, at most
+TYRE_TARGET_PCT = 5.0  # RMS dynamic tyre force vs passive, at most
+#: The condition the targets are defined at.
+TARGET_CONDITION = ("C", 70.0)
+
+
+@dataclass(frozen=True)
+class TargetCheck:
+    """The project's targets for a shipped policy, measured on the test roads.
+
+    Attributes:
+        comfort_pct: Wk-weighted RMS body acceleration vs passive [%] (target <= -15).
+        tyre_pct: RMS dynamic tyre force vs passive [%] (target <= +5).
+        bump_contacts: mean bump-stop contacts per episode, policy and passive.
+        reward: mean reward per step of the policy and of the best classical law.
+        best_classical: the name of the best classical law (by mean reward).
+    """
+
+    comfort_pct: float
+    tyre_pct: float
+    bump_contacts: float
+    bump_contacts_passive: float
+    reward: float
+    reward_best_classical: float
+    reward_passive: float
+    best_classical: str
+
+    @property
+    def comfort_ok(self) -> bool:
+        return self.comfort_pct <= COMFORT_TARGET_PCT
+
+    @property
+    def tyre_ok(self) -> bool:
+        return self.tyre_pct <= TYRE_TARGET_PCT and self.bump_contacts <= self.bump_contacts_passive
+
+    @property
+    def reward_ok(self) -> bool:
+        return self.reward > self.reward_best_classical
+
+    @property
+    def all_ok(self) -> bool:
+        return self.comfort_ok and self.tyre_ok and self.reward_ok
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "condition": list(TARGET_CONDITION),
+            "comfort_vs_passive_pct": self.comfort_pct,
+            "comfort_target_pct": COMFORT_TARGET_PCT,
+            "comfort_ok": self.comfort_ok,
+            "tyre_force_vs_passive_pct": self.tyre_pct,
+            "tyre_target_pct": TYRE_TARGET_PCT,
+            "bump_contacts_per_episode": self.bump_contacts,
+            "bump_contacts_per_episode_passive": self.bump_contacts_passive,
+            "tyre_and_bump_ok": self.tyre_ok,
+            "mean_reward": self.reward,
+            "mean_reward_passive": self.reward_passive,
+            "best_classical": self.best_classical,
+            "mean_reward_best_classical": self.reward_best_classical,
+            "reward_ok": self.reward_ok,
+            "all_ok": self.all_ok,
+        }
+
+    def lines(self) -> list[str]:
+        def mark(ok: bool) -> str:
+            return "met" if ok else "NOT met"
+
+        return [
+            f"comfort: Wk RMS {self.comfort_pct:+.1f} % vs passive (target <= {COMFORT_TARGET_PCT:+.0f} %): {mark(self.comfort_ok)}",
+            f"tyre: RMS dynamic tyre force {self.tyre_pct:+.1f} % vs passive (target <= {TYRE_TARGET_PCT:+.0f} %), "
+            f"bump contacts {self.bump_contacts:g} vs {self.bump_contacts_passive:g} per episode: {mark(self.tyre_ok)}",
+            f"reward: {self.reward:.4f} per step vs {self.reward_best_classical:.4f} for {self.best_classical} "
+            f"(passive {self.reward_passive:.4f}): {mark(self.reward_ok)}",
+        ]
+
+
+def _conditions(env_kwargs: Mapping[str, Any]) -> list[tuple[str, float]]:
+    """The training condition if it is a single (class, speed), else the default C, 70 km/h."""
+    cls = env_kwargs.get("road_class", "C")
+    speed = env_kwargs.get("speed_kmh", 70.0)
+    if isinstance(cls, str) and isinstance(speed, (int, float)):
+        return [(cls, float(speed))]
+    return [TARGET_CONDITION]
+
+
+def _shared_env_options(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """Training env options every agent of the evaluation shares (not condition/observation)."""
+    from roadenv.evaluation import CONDITION_KEYS, POLICY_ENV_KEYS
+
+    return {k: v for k, v in env_kwargs.items() if k not in CONDITION_KEYS + POLICY_ENV_KEYS}
+
+
+def best_classical(
+    episodes: int,
+    seed: int,
+    conditions: Sequence[tuple[str, float]],
+    env_options: Mapping[str, Any],
+) -> str:
+    """The classical law (tuned gains, not passive) with the best mean reward on these roads."""
+    from agents import AGENTS, make_agent
+    from roadenv.evaluation import REFERENCE, evaluate
+
+    names = [n for n in AGENTS if n != REFERENCE]
+    res = evaluate(
+        {n: make_agent(n) for n in names},
+        episodes=episodes,
+        seed=seed,
+        conditions=conditions,
+        env_options=env_options,
+        progress=False,
+        psd=False,
+    )
+    c = res.conditions[0]
+    return max(names, key=lambda n: c.stats[n]["mean_reward"].mean)
+
+
+def target_check(result: Any, name: str, best: str) -> TargetCheck | None:
+    """The targets for agent ``name`` in ``result`` (None if C, 70 km/h was not evaluated)."""
+    try:
+        c = result.condition(*TARGET_CONDITION)
+    except KeyError:
+        return None
+    s, p, b = c.stats[name], c.stats["passive"], c.stats[best]
+    return TargetCheck(
+        comfort_pct=float(s["body_acc_weighted_rms"].vs_passive_pct),
+        tyre_pct=float(s["tire_force_rms"].vs_passive_pct),
+        bump_contacts=float(s["bump_contacts"].mean),
+        bump_contacts_passive=float(p["bump_contacts"].mean),
+        reward=float(s["mean_reward"].mean),
+        reward_best_classical=float(b["mean_reward"].mean),
+        reward_passive=float(p["mean_reward"].mean),
+        best_classical=best,
+    )
+
+
+def evaluate_run(
+    run_dir: str | Path, config: TrainConfig, options: RunOptions, log: Any = None
+) -> tuple[Any, TargetCheck | None]:
+    """Evaluate the run's policy against passive and the baselines; write ``eval/``.
+
+    Returns the harness's EvaluationResult and the target check (at C, 70 km/h).
+    """
+    import sys
+
+    from agents import load_policy, make_agent
+    from roadenv.evaluation import evaluate
+
+    out = log if log is not None else sys.stdout
+    run = Path(run_dir)
+    conditions = _conditions(config.env_kwargs)
+    env_options = _shared_env_options(config.env_kwargs)
+    names = [b for b in options.baselines if b != "auto"]
+    best = None
+    if "auto" in options.baselines:
+        best = best_classical(options.eval_episodes, options.eval_seed, conditions, env_options)
+        print(f"best classical law on the test roads: {best}", file=out)
+        if best not in names:
+            names.insert(0, best)
+    if best is None:
+        best = names[0] if names else "passive"
+    agent_name = config.algo
+    pool: dict[str, Any] = {"passive": make_agent("passive")}
+    for n in names:
+        pool[n] = make_agent(n)
+    pool[agent_name] = load_policy(run, name=agent_name)
+    result = evaluate(
+        pool,
+        episodes=options.eval_episodes,
+        seed=options.eval_seed,
+        conditions=conditions,
+        env_options=env_options,
+        progress=options.progress_bar,
+    )
+    result.save(run / EVAL_DIR)
+    check = target_check(result, agent_name, best)
+    if check is not None:
+        atomic_write_text(
+            run / EVAL_DIR / TARGETS_JSON, json.dumps(check.to_dict(), indent=2) + "\n"
+        )
+    return result, check

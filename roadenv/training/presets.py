@@ -1,0 +1,287 @@
+"""Typed hyperparameter presets for PPO and SAC on RoadRide-v0.
+
+A preset is a frozen dataclass; ``--preset NAME`` picks one from :data:`PRESETS` and
+nothing is ever parsed from a string into code. Variants are made with
+:func:`dataclasses.replace`. :meth:`PPOPreset.sb3_kwargs` / :meth:`SACPreset.sb3_kwargs`
+turn a preset into the keyword arguments of the SB3 constructor.
+
+The values of ``ppo-default`` and ``sac-default`` are the ones the shipped policies
+in ``models/`` were trained with (see ``docs/training.md`` for how they were tuned).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import torch.nn as nn
+
+#: Activation functions a preset may name (a lookup table, not ``eval``).
+ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
+#: Learning-rate schedules a preset may name.
+LR_SCHEDULES = ("constant", "linear")
+
+
+def _check_choice(name: str, value: str, choices: tuple[str, ...] | list[str]) -> None:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
+
+
+def _check_positive(name: str, value: float) -> None:
+    if not value > 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+def _linear(initial: float) -> Any:
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
+@dataclass(frozen=True)
+class NormalizePreset:
+    """VecNormalize settings (observations and rewards; the discount is the algorithm's)."""
+
+    norm_obs: bool = True  # running mean/std of the observations
+    norm_reward: bool = True  # scale rewards by the std of the discounted return
+    clip_obs: float = 10.0  # clip normalised observations to +-clip_obs
+    clip_reward: float = 10.0  # clip normalised rewards to +-clip_reward
+
+
+@dataclass(frozen=True)
+class PPOPreset:
+    """PPO hyperparameters (SB3 names), the default budget and the number of envs."""
+
+    name: str
+    timesteps: int  # default training budget (env steps over all envs)
+    n_envs: int  # parallel episodes in the native SB3 VecEnv
+    learning_rate: float = 3e-4
+    lr_schedule: str = "constant"  # constant | linear (decays to 0 at the end of the budget)
+    n_steps: int = 256  # rollout length per env; a rollout is n_steps * n_envs steps
+    batch_size: int = 1024  # minibatch size
+    n_epochs: int = 10
+    gamma: float = 0.99  # discount per control step (100 Hz: horizon ~1 s); VecNormalize uses it
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    target_kl: float | None = None
+    net_arch: tuple[int, ...] = (64, 64)  # hidden layers of the policy and of the value net
+    activation: str = "tanh"  # one of ACTIVATIONS
+    log_std_init: float = 0.0  # initial log std of the Gaussian policy
+    ortho_init: bool = True
+    use_sde: bool = False  # generalised state-dependent exploration
+    sde_sample_freq: int = -1
+    normalize: NormalizePreset = NormalizePreset()
+
+    @property
+    def algo(self) -> str:
+        return "ppo"
+
+    def __post_init__(self) -> None:
+        _check_positive("timesteps", self.timesteps)
+        _check_positive("n_envs", self.n_envs)
+        _check_positive("learning_rate", self.learning_rate)
+        _check_choice("lr_schedule", self.lr_schedule, LR_SCHEDULES)
+        _check_choice("activation", self.activation, list(ACTIVATIONS))
+        _check_positive("n_steps", self.n_steps)
+        _check_positive("batch_size", self.batch_size)
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``stable_baselines3.PPO`` (without env, seed, device)."""
+        lr: Any = self.learning_rate
+        if self.lr_schedule == "linear":
+            lr = _linear(self.learning_rate)
+        return {
+            "learning_rate": lr,
+            "n_steps": self.n_steps,
+            "batch_size": self.batch_size,
+            "n_epochs": self.n_epochs,
+            "gamma": self.gamma,
+            "gae_lambda": self.gae_lambda,
+            "clip_range": self.clip_range,
+            "ent_coef": self.ent_coef,
+            "vf_coef": self.vf_coef,
+            "max_grad_norm": self.max_grad_norm,
+            "target_kl": self.target_kl,
+            "use_sde": self.use_sde,
+            "sde_sample_freq": self.sde_sample_freq,
+            "policy_kwargs": {
+                "net_arch": {"pi": list(self.net_arch), "vf": list(self.net_arch)},
+                "activation_fn": ACTIVATIONS[self.activation],
+                "log_std_init": self.log_std_init,
+                "ortho_init": self.ortho_init,
+            },
+        }
+
+
+@dataclass(frozen=True)
+class SACPreset:
+    """SAC hyperparameters (SB3 names), the default budget and the number of envs.
+
+    With ``n_envs`` envs, one ``train_freq`` step collects ``n_envs`` transitions, so
+    the ratio of gradient steps to env steps is ``gradient_steps / (train_freq * n_envs)``.
+    """
+
+    name: str
+    timesteps: int
+    n_envs: int
+    learning_rate: float = 3e-4
+    lr_schedule: str = "constant"
+    buffer_size: int = 1_000_000
+    learning_starts: int = 5_000  # env steps of random actions before training starts
+    batch_size: int = 256
+    tau: float = 0.005
+    gamma: float = 0.99
+    train_freq: int = 1  # in steps of the VecEnv (each one n_envs transitions)
+    gradient_steps: int = 1
+    ent_coef: str | float = "auto"  # "auto", "auto_0.1" or a number
+    target_entropy: str | float = "auto"
+    net_arch: tuple[int, ...] = (256, 256)  # actor and both critics
+    activation: str = "relu"
+    log_std_init: float = -3.0  # only with use_sde
+    use_sde: bool = False
+    sde_sample_freq: int = -1
+    normalize: NormalizePreset = NormalizePreset()
+
+    @property
+    def algo(self) -> str:
+        return "sac"
+
+    def __post_init__(self) -> None:
+        _check_positive("timesteps", self.timesteps)
+        _check_positive("n_envs", self.n_envs)
+        _check_positive("learning_rate", self.learning_rate)
+        _check_choice("lr_schedule", self.lr_schedule, LR_SCHEDULES)
+        _check_choice("activation", self.activation, list(ACTIVATIONS))
+        _check_positive("buffer_size", self.buffer_size)
+        _check_positive("batch_size", self.batch_size)
+        _check_positive("train_freq", self.train_freq)
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
+        if isinstance(self.ent_coef, str) and not self.ent_coef.startswith("auto"):
+            raise ValueError(
+                f"ent_coef must be 'auto', 'auto_<init>' or a number, got {self.ent_coef!r}"
+            )
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``stable_baselines3.SAC`` (without env, seed, device)."""
+        lr: Any = self.learning_rate
+        if self.lr_schedule == "linear":
+            lr = _linear(self.learning_rate)
+        policy_kwargs: dict[str, Any] = {
+            "net_arch": list(self.net_arch),
+            "activation_fn": ACTIVATIONS[self.activation],
+        }
+        if self.use_sde:
+            policy_kwargs["log_std_init"] = self.log_std_init
+        return {
+            "learning_rate": lr,
+            "buffer_size": self.buffer_size,
+            "learning_starts": self.learning_starts,
+            "batch_size": self.batch_size,
+            "tau": self.tau,
+            "gamma": self.gamma,
+            "train_freq": self.train_freq,
+            "gradient_steps": self.gradient_steps,
+            "ent_coef": self.ent_coef,
+            "target_entropy": self.target_entropy,
+            "use_sde": self.use_sde,
+            "sde_sample_freq": self.sde_sample_freq,
+            "policy_kwargs": policy_kwargs,
+        }
+
+
+Preset = PPOPreset | SACPreset
+
+_PRESET_LIST: tuple[Preset, ...] = (
+    PPOPreset(
+        name="ppo-default",
+        timesteps=1_000_000,
+        n_envs=16,
+        log_std_init=-1.0,
+    ),
+    PPOPreset(
+        # A quick look (about a minute): fewer steps, same network.
+        name="ppo-fast",
+        timesteps=200_000,
+        n_envs=16,
+        log_std_init=-1.0,
+    ),
+    SACPreset(
+        name="sac-default",
+        timesteps=100_000,
+        n_envs=4,
+        train_freq=1,
+        gradient_steps=1,
+    ),
+    SACPreset(
+        name="sac-fast",
+        timesteps=20_000,
+        n_envs=4,
+        learning_starts=2_000,
+        net_arch=(64, 64),
+    ),
+)
+
+#: Every preset by name.
+PRESETS: dict[str, Preset] = {p.name: p for p in _PRESET_LIST}
+#: The preset ``--algo`` picks when ``--preset`` is not given.
+DEFAULT_PRESET: dict[str, str] = {"ppo": "ppo-default", "sac": "sac-default"}
+#: The algorithms train.py trains.
+ALGOS = ("ppo", "sac")
+
+
+def get_preset(name: str) -> Preset:
+    """The preset called ``name``; ValueError listing the valid names otherwise."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; valid presets: {', '.join(PRESETS)}")
+    return PRESETS[name]
+
+
+def preset_to_dict(preset: Preset) -> dict[str, Any]:
+    """A JSON-ready dict of every field (tuples as lists)."""
+    return {k: _plain(v) for k, v in dataclasses.asdict(preset).items()}
+
+
+def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
+    """Rebuild a preset from :func:`preset_to_dict` output (as saved in ``config.json``).
+
+    Raises:
+        ValueError: unknown algorithm, unknown or missing field, or a bad value.
+    """
+    classes: dict[str, type[PPOPreset] | type[SACPreset]] = {"ppo": PPOPreset, "sac": SACPreset}
+    if algo not in classes:
+        raise ValueError(f"algo must be one of {', '.join(classes)}, got {algo!r}")
+    cls = classes[algo]
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ValueError(f"unknown {algo} hyperparameter(s) {', '.join(unknown)}")
+    kw = dict(values)
+    if "net_arch" in kw:
+        kw["net_arch"] = tuple(int(x) for x in kw["net_arch"])
+    if "normalize" in kw:
+        norm = dict(kw["normalize"])
+        norm_names = {f.name for f in dataclasses.fields(NormalizePreset)}
+        bad = sorted(set(norm) - norm_names)
+        if bad:
+            raise ValueError(f"unknown normalize field(s) {', '.join(bad)}")
+        kw["normalize"] = NormalizePreset(**norm)
+    try:
+        return cls(**kw)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from None
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, tuple):
+        return [_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    return v

@@ -1,0 +1,448 @@
+"""Train PPO or SAC on RoadRide-v0: fresh runs, checkpoints, signals and ``--resume``.
+
+:func:`train` is the whole training side of ``train.py``: it writes the run
+directory (see ``docs/training.md``), trains on the native SB3 VecEnv with
+VecNormalize, checkpoints every ``checkpoint_freq`` steps and on SIGINT/SIGTERM,
+and on success saves ``model.zip`` and ``vecnormalize.pkl`` at the top of the run
+directory, where :func:`agents.load_policy` and ``roadenv evaluate --model`` find them.
+
+Torch runs on one thread (``torch.set_num_threads(1)``): the env steps at more than
+50,000 steps/s, so SB3's per-step overhead and small-batch network passes dominate,
+and extra threads only cost synchronisation on a small machine. With one thread
+and a fixed seed a run is reproducible.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+import shutil
+import signal
+import sys
+import time
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from roadenv._io import atomic_path, atomic_write_text
+from roadenv.training import checkpoint as ck
+from roadenv.training.callbacks import (
+    EPISODES_CSV,
+    VALIDATION_CSV,
+    EpisodeLog,
+    PeriodicCheckpoint,
+    SignalStop,
+    Validation,
+    truncate_csv,
+)
+from roadenv.training.config import (
+    VALIDATION_SEED,
+    RunOptions,
+    TrainConfig,
+    config_document,
+    config_mismatch,
+    train_config_from_document,
+)
+
+CONFIG_JSON = "config.json"
+COMMAND_TXT = "command.txt"
+TRAINING_JSON = "training.json"
+MODEL = "model.zip"
+VECNORMALIZE = "vecnormalize.pkl"
+BEST_DIR = "best"
+TENSORBOARD_DIR = "tensorboard"
+#: Everything a run writes at the top of its directory (``--overwrite`` removes these only).
+RUN_FILES = (
+    CONFIG_JSON,
+    COMMAND_TXT,
+    TRAINING_JSON,
+    MODEL,
+    VECNORMALIZE,
+    EPISODES_CSV,
+    VALIDATION_CSV,
+    "learning_curve.png",
+)
+RUN_DIRS = (ck.CHECKPOINT_DIR, BEST_DIR, TENSORBOARD_DIR, "eval")
+
+
+class RunDirError(ValueError):
+    """A run directory that cannot be used as asked (exists, missing, mismatched)."""
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What :func:`train` did.
+
+    Attributes:
+        run_dir: the run directory.
+        num_timesteps: env steps trained in total (over every session of the run).
+        session_timesteps: env steps trained by this call.
+        session_seconds: wall time of this call's training.
+        total_seconds: training wall time over every session.
+        interrupted: the signal number that stopped training, or None.
+        checkpoint: the last checkpoint written.
+    """
+
+    run_dir: Path
+    num_timesteps: int
+    session_timesteps: int
+    session_seconds: float
+    total_seconds: float
+    interrupted: int | None
+    checkpoint: Path | None
+
+    @property
+    def steps_per_second(self) -> float:
+        return self.session_timesteps / self.session_seconds if self.session_seconds > 0 else 0.0
+
+    @property
+    def completed(self) -> bool:
+        return self.interrupted is None
+
+
+def setup_torch(seed: int | None = None) -> None:
+    """One torch thread, deterministic algorithms (see the module docstring)."""
+    import torch
+
+    torch.set_num_threads(1)
+    torch.use_deterministic_algorithms(True, warn_only=True)
+    if seed is not None:
+        torch.manual_seed(seed)
+
+
+def _algo_class(algo: str) -> Any:
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
+
+def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None = None) -> Any:
+    """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from roadenv.envs.sb3 import make_sb3_vec_env
+
+    with warnings.catch_warnings():
+        # SB3 asks the env for render_mode before the env has set it.
+        warnings.filterwarnings("ignore", message="The `render_mode` attribute")
+        seed = None if rng_states is not None else config.env_seed
+        venv = make_sb3_vec_env(config.n_envs, seed=seed, monitor=False, **config.env_kwargs)
+    if rng_states is not None:
+        if len(rng_states) != config.n_envs:
+            raise ck.CheckpointError(
+                f"the checkpoint holds {len(rng_states)} env RNG states, the config {config.n_envs} envs"
+            )
+        for i, state in enumerate(rng_states):
+            venv.core.rngs[i] = ck.rng_from_json(state)
+    return VecMonitor(venv)
+
+
+def make_training_env(config: TrainConfig) -> Any:
+    """A fresh training env: native SB3 VecEnv, VecMonitor, VecNormalize (gamma matched)."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    norm = config.preset.normalize
+    return VecNormalize(
+        _base_env(config),
+        training=True,
+        norm_obs=norm.norm_obs,
+        norm_reward=norm.norm_reward,
+        clip_obs=norm.clip_obs,
+        clip_reward=norm.clip_reward,
+        gamma=config.preset.gamma,
+    )
+
+
+def make_model(
+    config: TrainConfig, venv: Any, tensorboard_log: str | None = None, verbose: int = 0
+) -> Any:
+    """A fresh SB3 model of the config's algorithm and preset on ``venv``."""
+    cls = _algo_class(config.algo)
+    return cls(
+        "MlpPolicy",
+        venv,
+        seed=config.seed,
+        device="cpu",
+        verbose=verbose,
+        tensorboard_log=tensorboard_log,
+        **config.preset.sb3_kwargs(),
+    )
+
+
+def env_rng_states(venv: Any) -> list[dict[str, Any]]:
+    """The RNG state of every env slot of the training env (through its wrappers)."""
+    return [ck.rng_state_to_json(g) for g in venv.unwrapped.core.rngs]
+
+
+def read_saved_config(run_dir: Path) -> tuple[TrainConfig, dict[str, Any]]:
+    """The TrainConfig and the document saved in ``run_dir/config.json``."""
+    path = run_dir / CONFIG_JSON
+    if not path.is_file():
+        raise RunDirError(f"cannot resume: {path} does not exist")
+    try:
+        doc = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise RunDirError(f"cannot resume: {path} is not valid JSON ({exc})") from None
+    if not isinstance(doc, dict):
+        raise RunDirError(f"cannot resume: {path} must hold a JSON object")
+    return train_config_from_document(doc, str(path)), doc
+
+
+def check_resume_config(run_dir: Path, wanted: TrainConfig | None) -> TrainConfig:
+    """The saved config; RunDirError if ``wanted`` (from the command line) differs."""
+    saved, _ = read_saved_config(run_dir)
+    if wanted is not None:
+        diff = config_mismatch(saved, wanted)
+        if diff:
+            raise RunDirError(
+                f"cannot resume {run_dir}: the command line differs from "
+                f"{run_dir / CONFIG_JSON} in {'; '.join(diff)}"
+            )
+    return saved
+
+
+def prepare_fresh_run_dir(run_dir: Path, overwrite: bool) -> None:
+    """Create ``run_dir``; refuse an existing run unless ``overwrite`` (then clear our files)."""
+    existing = [n for n in (*RUN_FILES, *RUN_DIRS) if (run_dir / n).exists()]
+    if existing and not overwrite:
+        raise RunDirError(
+            f"run directory {run_dir} already holds a run ({', '.join(existing)}); "
+            "continue it with --resume, or pass --overwrite, or choose another --run-dir"
+        )
+    for n in existing:
+        p = run_dir / n
+        if p.is_dir():
+            shutil.rmtree(p)
+        else:
+            p.unlink()
+    run_dir.mkdir(parents=True, exist_ok=True)
+
+
+def _save_run_files(run_dir: Path, model: Any, venv: Any) -> None:
+    """``model.zip`` and ``vecnormalize.pkl`` at the top of the run directory, atomically."""
+    with atomic_path(run_dir / MODEL) as tmp:
+        model.save(str(tmp))
+    with atomic_path(run_dir / VECNORMALIZE) as tmp:
+        venv.save(str(tmp))
+
+
+def _save_best(run_dir: Path, model: Any, venv: Any) -> None:
+    best = run_dir / BEST_DIR
+    best.mkdir(exist_ok=True)
+    _save_run_files(best, model, venv)
+    shutil.copyfile(run_dir / CONFIG_JSON, best / CONFIG_JSON)
+
+
+def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
+    """``evaluate(model)``: deterministic episodes on the validation roads (fixed seeds)."""
+    from agents.policy import SB3Policy
+    from roadenv.evaluation.rollout import env_for, rollout
+
+    env = env_for(episodes, config.env_kwargs)
+
+    def evaluate(model: Any) -> dict[str, float]:
+        policy = SB3Policy(model, env_options=config.env_kwargs, vecnormalize=venv, name="val")
+        r = rollout(policy, env, VALIDATION_SEED, record=False)
+        return {
+            k: float(np.mean(r.metrics[k]))
+            for k in (
+                "mean_reward",
+                "body_acc_weighted_rms",
+                "tire_force_rms",
+                "bump_contacts",
+                "terminated",
+            )
+        }
+
+    return evaluate
+
+
+def train(
+    config: TrainConfig,
+    options: RunOptions,
+    run_dir: str | Path,
+    *,
+    resume: bool = False,
+    overwrite: bool = False,
+    command: str | Sequence[str] | None = None,
+    log: Any = None,
+) -> TrainResult:
+    """Train (or continue, with ``resume=True``) the run in ``run_dir``.
+
+    Fresh: ``run_dir`` must not hold a run (unless ``overwrite``); writes
+    ``config.json`` and ``command.txt`` first. Resume: ``config`` must equal the one
+    in ``run_dir/config.json`` (:func:`check_resume_config` gives the saved one);
+    training continues from the latest checkpoint with its VecNormalize statistics,
+    env RNG states, torch RNG state and ``num_timesteps`` until ``config.timesteps``.
+
+    On SIGINT/SIGTERM training stops at the next env step and a checkpoint is written;
+    the result's ``interrupted`` holds the signal. On completion a final checkpoint,
+    ``model.zip``, ``vecnormalize.pkl`` and ``training.json`` are written.
+
+    Raises:
+        RunDirError, CheckpointError: see the conditions above (one-line messages).
+    """
+    out = log if log is not None else sys.stdout
+    run = Path(run_dir)
+    setup_torch(config.seed)
+    digest = config.digest()
+    cls = _algo_class(config.algo)
+    tb = str(run / TENSORBOARD_DIR) if options.tensorboard else None
+    wall_offset = 0.0
+    best = -np.inf
+    if resume:
+        saved = check_resume_config(run, config)
+        ckpt = ck.latest_checkpoint(run)
+        if ckpt.state.get("config_digest") != digest or saved.digest() != digest:
+            raise ck.CheckpointError(
+                f"checkpoint {ckpt.path} was written by another configuration than "
+                f"{run / CONFIG_JSON} (config digest {ckpt.state.get('config_digest')!r}, "
+                f"expected {digest!r})"
+            )
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        base = _base_env(config, rng_states=ckpt.state.get("env_rng"))
+        try:
+            venv = VecNormalize.load(str(ckpt.vecnormalize), base)
+        except Exception as exc:
+            raise ck.CheckpointError(
+                f"cannot load VecNormalize statistics {ckpt.vecnormalize}: {type(exc).__name__}: {exc}"
+            ) from None
+        venv.training = True
+        try:
+            model = cls.load(
+                str(ckpt.model), env=venv, device="cpu", tensorboard_log=tb, verbose=options.verbose
+            )
+        except Exception as exc:
+            raise ck.CheckpointError(
+                f"cannot load model {ckpt.model}: {type(exc).__name__}: {exc}"
+            ) from None
+        if int(model.num_timesteps) != ckpt.num_timesteps:
+            raise ck.CheckpointError(
+                f"checkpoint {ckpt.path}: model.zip is at {model.num_timesteps} steps, "
+                f"state.json says {ckpt.num_timesteps}"
+            )
+        if ckpt.replay_buffer is not None:
+            try:
+                model.load_replay_buffer(str(ckpt.replay_buffer))
+            except Exception as exc:
+                raise ck.CheckpointError(
+                    f"cannot load replay buffer {ckpt.replay_buffer}: {type(exc).__name__}: {exc}"
+                ) from None
+        if "torch_rng" in ckpt.state:
+            ck.torch_rng_from_json(ckpt.state["torch_rng"])
+        wall_offset = float(ckpt.state.get("elapsed_s", 0.0))
+        best = float(ckpt.state.get("best_validation", -np.inf) or -np.inf)
+        truncate_csv(run / EPISODES_CSV, ckpt.num_timesteps)
+        truncate_csv(run / VALIDATION_CSV, ckpt.num_timesteps)
+        print(
+            f"resuming {run} from {ckpt.path.name} at {ckpt.num_timesteps:,} of "
+            f"{config.timesteps:,} steps",
+            file=out,
+        )
+    else:
+        prepare_fresh_run_dir(run, overwrite)
+        atomic_write_text(
+            run / CONFIG_JSON, json.dumps(config_document(config, options), indent=2) + "\n"
+        )
+        if command is None:
+            command = [sys.executable, *sys.argv]
+        if not isinstance(command, str):
+            command = shlex.join(command)
+        atomic_write_text(run / COMMAND_TXT, command + "\n")
+        venv = make_training_env(config)
+        model = make_model(config, venv, tensorboard_log=tb, verbose=options.verbose)
+
+    start_steps = int(model.num_timesteps)
+    remaining = config.timesteps - start_steps
+    episode_log = EpisodeLog(run / EPISODES_CSV, wall_offset=wall_offset)
+    stop = SignalStop()
+    session_t0 = time.perf_counter()
+    validation: Validation | None = None
+
+    def elapsed() -> float:
+        return wall_offset + time.perf_counter() - session_t0
+
+    def save_checkpoint() -> ck.Checkpoint:
+        episode_log.flush()
+        return ck.save_checkpoint(
+            run,
+            model,
+            venv,
+            config_digest=digest,
+            save_replay_buffer=config.algo == "sac",
+            extra_state={
+                "env_rng": env_rng_states(venv),
+                "elapsed_s": elapsed(),
+                "best_validation": None
+                if validation is None or not np.isfinite(validation.best)
+                else validation.best,
+            },
+        )
+
+    from stable_baselines3.common.callbacks import CallbackList
+
+    callbacks: list[Any] = [stop, episode_log]
+    if options.checkpoint_freq > 0:
+        callbacks.append(PeriodicCheckpoint(options.checkpoint_freq, save_checkpoint))
+    if options.eval_freq > 0:
+        validation = Validation(
+            options.eval_freq,
+            _validation_evaluator(config, venv, options.eval_val_episodes),
+            run / VALIDATION_CSV,
+            on_best=lambda m: _save_best(run, m, venv),
+            best=best,
+            wall_offset=wall_offset,
+        )
+        callbacks.append(validation)
+    last: ck.Checkpoint | None = None
+    if remaining > 0:
+        print(
+            f"training {config.algo.upper()} ({config.preset.name}) for {remaining:,} steps on "
+            f"{config.n_envs} envs, seed {config.seed} -> {run}",
+            file=out,
+        )
+        out.flush()
+        with stop:
+            model.learn(
+                total_timesteps=remaining,
+                callback=CallbackList(callbacks),
+                reset_num_timesteps=not resume,
+                progress_bar=options.progress_bar,
+                tb_log_name=config.algo,
+            )
+    session_seconds = time.perf_counter() - session_t0
+    last = save_checkpoint()
+    session_steps = int(model.num_timesteps) - start_steps
+    if stop.received is not None:
+        name = signal.Signals(stop.received).name
+        print(
+            f"{name} received: stopped at {model.num_timesteps:,} of {config.timesteps:,} steps; "
+            f"checkpoint {last.path}; continue with: python train.py --resume {run}",
+            file=out,
+        )
+    else:
+        _save_run_files(run, model, venv)
+        stats = {
+            "num_timesteps": int(model.num_timesteps),
+            "wall_seconds": round(elapsed(), 2),
+            "session_steps_per_second": round(session_steps / session_seconds, 1)
+            if session_seconds > 0
+            else None,
+            "torch_threads": 1,
+        }
+        atomic_write_text(run / TRAINING_JSON, json.dumps(stats, indent=2) + "\n")
+    venv.close()
+    return TrainResult(
+        run_dir=run,
+        num_timesteps=int(model.num_timesteps),
+        session_timesteps=session_steps,
+        session_seconds=session_seconds,
+        total_seconds=elapsed(),
+        interrupted=stop.received,
+        checkpoint=last.path if last is not None else None,
+    )

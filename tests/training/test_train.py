@@ -1,0 +1,218 @@
+"""train.py end to end: smoke runs, save/load, resume, reproducibility, corrupted files.
+
+Budgets are tiny (a few thousand env steps); what is tested is the plumbing, not learning.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from roadenv.training import RunOptions, make_train_config, train
+from roadenv.training.checkpoint import CheckpointError, latest_checkpoint
+
+ROOT = Path(__file__).resolve().parents[2]
+QUIET = RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0)
+
+
+def run_train(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, str(ROOT / "train.py"), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=ROOT,
+    )
+
+
+def tiny(algo: str, steps: int, **kw: object):  # type: ignore[no-untyped-def]
+    preset = "ppo-fast" if algo == "ppo" else "sac-fast"
+    return make_train_config(algo, preset, timesteps=steps, n_envs=4, **kw)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("algo", "steps"),
+    [("ppo", "1024"), ("sac", "2200")],
+)
+def test_train_py_smoke_run_writes_a_complete_run_directory(
+    tmp_path: Path, algo: str, steps: str
+) -> None:
+    run = tmp_path / algo
+    preset = f"{algo}-fast"
+    proc = run_train(
+        "--algo", algo, "--preset", preset, "--timesteps", steps, "--n-envs", "2",
+        "--run-dir", str(run), "--eval-episodes", "2", "--baselines", "skyhook",
+        "--no-progress",
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    for name in ("model.zip", "vecnormalize.pkl", "config.json", "command.txt",
+                 "training.json", "learning_curve.png", "episodes.csv"):  # fmt: skip
+        assert (run / name).is_file(), name
+    doc = json.loads((run / "config.json").read_text())
+    assert doc["algo"] == algo and doc["timesteps"] == int(steps)
+    assert "--timesteps" in (run / "command.txt").read_text()
+    assert json.loads((run / "training.json").read_text())["num_timesteps"] >= int(steps)
+    results = json.loads((run / "eval" / "results.json").read_text())
+    agents = results["conditions"][0]["agents"]
+    assert {"passive", "skyhook", run.name} <= set(agents)
+    assert "mean_reward" in agents[run.name]
+    # The printed table names the trained policy and passive.
+    assert "| passive |" in proc.stdout and f"| {run.name} |" in proc.stdout
+
+
+def test_saved_policy_acts_like_the_trained_model(tmp_path: Path) -> None:
+    from agents import load_policy
+    from roadenv import make_sb3_vec_env
+
+    cfg = tiny("ppo", 1024)
+    train(cfg, QUIET, tmp_path / "run")
+    policy = load_policy(tmp_path / "run")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    venv = VecNormalize.load(
+        str(tmp_path / "run" / "vecnormalize.pkl"), make_sb3_vec_env(2, seed=5)
+    )
+    venv.training = False
+    model = PPO.load(str(tmp_path / "run" / "model.zip"), device="cpu")
+    raw = venv.venv.reset()
+    for _ in range(20):
+        expected, _ = model.predict(venv.normalize_obs(raw), deterministic=True)
+        got, _ = policy.predict(raw, deterministic=True)
+        np.testing.assert_array_equal(got, expected)
+        raw, _, _, _ = venv.venv.step(expected)
+
+
+def test_same_seed_same_result(tmp_path: Path) -> None:
+    from stable_baselines3 import PPO
+
+    params = []
+    for name in ("a", "b"):
+        train(tiny("ppo", 1024, seed=3), QUIET, tmp_path / name)
+        model = PPO.load(str(tmp_path / name / "model.zip"), device="cpu")
+        params.append([p.detach().numpy().copy() for p in model.policy.parameters()])
+    for pa, pb in zip(*params, strict=True):
+        np.testing.assert_array_equal(pa, pb)
+    ea = (tmp_path / "a" / "episodes.csv").read_text().splitlines()
+    eb = (tmp_path / "b" / "episodes.csv").read_text().splitlines()
+    # Same episodes (the wall-clock column aside).
+    assert [r.rsplit(",", 1)[0] for r in ea] == [r.rsplit(",", 1)[0] for r in eb]
+
+
+def test_sigint_checkpoints_and_resume_continues_the_step_count(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    budget = 400_000
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            str(ROOT / "train.py"),
+            "--preset",
+            "ppo-fast",
+            "--timesteps",
+            str(budget),
+            "--n-envs",
+            "4",
+            "--run-dir",
+            str(run),
+            "--eval-episodes",
+            "0",
+            "--checkpoint-freq",
+            "2048",
+            "--no-progress",
+        ],  # fmt: skip
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
+    t0 = time.monotonic()
+    while not list((run / "checkpoints").glob("*/state.json")) and time.monotonic() - t0 < 120:
+        time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "--resume" in out
+    stopped = latest_checkpoint(run).num_timesteps
+    assert 0 < stopped < budget
+    assert not (run / "model.zip").exists()  # an interrupted run has no final model
+    # Resume with fewer steps to go: raise nothing, continue from the checkpoint.
+    cfg_doc = json.loads((run / "config.json").read_text())
+    assert cfg_doc["timesteps"] == budget
+    res = run_train("--resume", str(run), "--no-progress", "--eval-episodes", "0", timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert f"at {stopped:,} of {budget:,} steps" in res.stdout
+    done = json.loads((run / "training.json").read_text())["num_timesteps"]
+    assert budget <= done < budget + 4 * 256
+    steps = [int(r.split(",")[0]) for r in (run / "episodes.csv").read_text().splitlines()[1:]]
+    assert steps == sorted(steps) and steps[-1] <= done
+
+
+def test_resume_rejects_mismatched_and_corrupted_checkpoints(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    train(tiny("ppo", 1024), QUIET, run)
+    # A different configuration than the saved one.
+    res = run_train("--resume", str(run), "--seed", "7", "--no-progress")
+    assert res.returncode == 2
+    assert res.stderr.count("\n") == 1 and "seed" in res.stderr
+    # A corrupted checkpoint model.
+    ckpt = latest_checkpoint(run)
+    ckpt.model.write_bytes(b"not a zip")
+    with pytest.raises(CheckpointError, match="corrupted checkpoint file"):
+        train(tiny("ppo", 1024), QUIET, run, resume=True)
+    res = run_train("--resume", str(run), "--no-progress")
+    assert res.returncode == 2 and res.stderr.startswith("train.py: error:")
+    assert "Traceback" not in res.stderr
+
+
+def test_corrupted_model_file_is_a_clear_error(tmp_path: Path) -> None:
+    from agents import load_policy
+
+    run = tmp_path / "run"
+    train(tiny("ppo", 1024), QUIET, run)
+    (run / "model.zip").write_bytes(b"\x00garbage")
+    with pytest.raises(ValueError, match="model.zip.* not a valid SB3 model zip"):
+        load_policy(run)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "roadenv.cli.main",
+            "evaluate",
+            "--agents",
+            "passive",
+            "--model",
+            str(run),
+            "--episodes",
+            "2",
+            "--out",
+            str(tmp_path / "ev"),
+        ],  # fmt: skip
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert proc.returncode != 0
+    assert "model.zip" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "ev").exists() or not any((tmp_path / "ev").iterdir())
+
+
+def test_bad_options_are_one_line_errors(tmp_path: Path) -> None:
+    for args, word in (
+        (["--timesteps", "0"], "timesteps"),
+        (["--n-envs", "0"], "n_envs"),
+        (["--env-kwarg", "speed_kmh=-5"], "speed_kmh"),
+        (["--env-kwarg", "no_such_option=1"], "no_such_option"),
+        (["--algo", "sac", "--preset", "ppo-fast"], "preset"),
+    ):
+        res = run_train(*args, "--run-dir", str(tmp_path / "x"), "--no-progress")
+        assert res.returncode == 2, args
+        assert res.stderr.startswith("train.py: error:") and word in res.stderr, res.stderr
+        assert not (tmp_path / "x").exists()

@@ -1,0 +1,14 @@
+"""Train PPO or SAC on RoadRide-v0 and evaluate the policy: ``python train.py --help``.
+
+A thin entry point; everything lives in :mod:`roadenv.training` (presets, config,
+checkpoints, callbacks, the trainer and the evaluation). See ``docs/training.md``.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from roadenv.training.cli import main
+
+if __name__ == "__main__":
+    sys.exit(main())
