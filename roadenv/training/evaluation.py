@@ -107,10 +107,16 @@ def _conditions(env_kwargs: Mapping[str, Any]) -> list[tuple[str, float]]:
 
 
 def _shared_env_options(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    """Training env options every agent of the evaluation shares (not condition/observation)."""
+    """Training env options every agent of the evaluation shares.
+
+    Not the condition or the observation (each agent's own), and not the reward
+    weights: the table always scores on the env's default reward, the one the
+    targets and the classical laws' tuning use, whatever reward a policy trained on.
+    """
     from roadenv.evaluation import CONDITION_KEYS, POLICY_ENV_KEYS
 
-    return {k: v for k, v in env_kwargs.items() if k not in CONDITION_KEYS + POLICY_ENV_KEYS}
+    skip = (*CONDITION_KEYS, *POLICY_ENV_KEYS, "reward")
+    return {k: v for k, v in env_kwargs.items() if k not in skip}
 
 
 def best_classical(

@@ -39,18 +39,18 @@ def tiny(algo: str, steps: int, **kw: object):  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.parametrize(
-    ("algo", "steps"),
-    [("ppo", "1024"), ("sac", "2200")],
+    ("algo", "steps", "extra"),
+    [("ppo", "1024", ("--env-kwarg", "reward.tyre=0.6")), ("sac", "2200", ())],
 )
 def test_train_py_smoke_run_writes_a_complete_run_directory(
-    tmp_path: Path, algo: str, steps: str
+    tmp_path: Path, algo: str, steps: str, extra: tuple[str, ...]
 ) -> None:
     run = tmp_path / algo
     preset = f"{algo}-fast"
     proc = run_train(
         "--algo", algo, "--preset", preset, "--timesteps", steps, "--n-envs", "2",
         "--run-dir", str(run), "--eval-episodes", "2", "--baselines", "skyhook",
-        "--no-progress",
+        "--no-progress", *extra,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     for name in ("model.zip", "vecnormalize.pkl", "config.json", "command.txt",
@@ -61,6 +61,9 @@ def test_train_py_smoke_run_writes_a_complete_run_directory(
     assert "--timesteps" in (run / "command.txt").read_text()
     assert json.loads((run / "training.json").read_text())["num_timesteps"] >= int(steps)
     results = json.loads((run / "eval" / "results.json").read_text())
+    # The table scores on the default reward, whatever reward the policy trained on.
+    assert doc["env_kwargs"].get("reward", {}).get("tyre", 0.3) == (0.6 if extra else 0.3)
+    assert "reward" not in results["env_options"]
     agents = results["conditions"][0]["agents"]
     assert {"passive", "skyhook", run.name} <= set(agents)
     assert "mean_reward" in agents[run.name]
