@@ -201,13 +201,20 @@ Preset = PPOPreset | SACPreset
 
 _PRESET_LIST: tuple[Preset, ...] = (
     PPOPreset(
+        # About 10 minutes on 2 cores (~14,000 steps/s). 32 envs x 512 steps per rollout,
+        # minibatches of 4096; gamma 0.98 (a 0.5 s horizon at 100 Hz: the body modes)
+        # learned faster than 0.99 in our trials; a 128x128 network.
         name="ppo-default",
-        timesteps=1_000_000,
-        n_envs=16,
+        timesteps=8_000_000,
+        n_envs=32,
+        n_steps=512,
+        batch_size=4096,
+        gamma=0.98,
+        net_arch=(128, 128),
         log_std_init=-1.0,
     ),
     PPOPreset(
-        # A quick look (about a minute): fewer steps, same network.
+        # A quick look (about 20 s): the old small setting, 16 envs x 256 steps.
         name="ppo-fast",
         timesteps=200_000,
         n_envs=16,
