@@ -112,7 +112,7 @@ def test_same_seed_same_result(tmp_path: Path) -> None:
 
 def test_sigint_checkpoints_and_resume_continues_the_step_count(tmp_path: Path) -> None:
     run = tmp_path / "run"
-    budget = 400_000
+    budget = 100_000
     proc = subprocess.Popen(
         [
             sys.executable,
