@@ -1,0 +1,32 @@
+"""The policies shipped in models/ load and drive the env after a plain install."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents import load_policy
+from roadenv.evaluation import evaluate
+
+MODELS = Path(__file__).resolve().parents[2] / "models"
+SHIPPED = ("ppo", "sac")
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_policy_is_complete_and_acts(name: str) -> None:
+    run = MODELS / name
+    for f in ("model.zip", "vecnormalize.pkl", "config.json", "command.txt", "training.json"):
+        assert (run / f).is_file(), f"models/{name}/{f} is missing"
+    cfg = json.loads((run / "config.json").read_text())
+    assert cfg["algo"] == name
+    # Small enough to live in git.
+    assert (run / "model.zip").stat().st_size < 5_000_000
+    policy = load_policy(run)
+    res = evaluate({name: policy}, episodes=2, seed=0, progress=False, psd=False)
+    c = res.conditions[0]
+    assert c.roads_match
+    rew = c.per_episode[name]["mean_reward"]
+    assert rew.shape == (2,) and np.all(np.isfinite(rew))
