@@ -33,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="evaluate classical laws and trained policies on the same roads",
         description=(
             "Drive every agent over the same N roads per condition (env i seeded SEED + i), "
-            "then write per-condition tables (mean, 95%% CI, change vs nominal passive, paired "
+            "then write per-condition tables (mean, 95 % CI, change vs nominal passive, paired "
             "t-test), a summary table, CSV, JSON and figures."
         ),
     )

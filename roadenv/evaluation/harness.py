@@ -215,7 +215,8 @@ def evaluate(
     if REFERENCE not in agents:
         from agents import make_agent
 
-        pool[REFERENCE] = make_agent(REFERENCE)
+        # Nominal passive dampers of the evaluated car (its c_min/c_max map the action).
+        pool[REFERENCE] = make_agent(REFERENCE, params=make_config(**base).vehicle)
     for name, agent in agents.items():
         if not callable(getattr(agent, "predict", None)):
             raise ValueError(f"agent {name!r} has no predict(observation, ...) method")

@@ -40,7 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
             "the policy against nominal passive dampers and the best classical law on held-out "
             "roads. With no arguments: PPO, preset ppo-default, class C at 70 km/h."
         ),
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=argparse.HelpFormatter,
     )
     g = p.add_argument_group("what to train (must match the saved run on --resume)")
     g.add_argument(

@@ -119,6 +119,13 @@ def _shared_env_options(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in env_kwargs.items() if k not in skip}
 
 
+def _vehicle(env_options: Mapping[str, Any]) -> Any:
+    """The car of these env options: the classical laws command its damper range."""
+    from roadenv.envs.config import make_config
+
+    return make_config(**env_options).vehicle
+
+
 def best_classical(
     episodes: int,
     seed: int,
@@ -131,7 +138,7 @@ def best_classical(
 
     names = [n for n in AGENTS if n != REFERENCE]
     res = evaluate(
-        {n: make_agent(n) for n in names},
+        {n: make_agent(n, params=_vehicle(env_options)) for n in names},
         episodes=episodes,
         seed=seed,
         conditions=conditions,
@@ -188,9 +195,10 @@ def evaluate_run(
     if best is None:
         best = names[0] if names else "passive"
     agent_name = config.algo
-    pool: dict[str, Any] = {"passive": make_agent("passive")}
+    params = _vehicle(env_options)
+    pool: dict[str, Any] = {"passive": make_agent("passive", params=params)}
     for n in names:
-        pool[n] = make_agent(n)
+        pool[n] = make_agent(n, params=params)
     pool[agent_name] = load_policy(run, name=agent_name)
     result = evaluate(
         pool,

@@ -400,7 +400,13 @@ def train(
         )
         callbacks.append(validation)
     last: ck.Checkpoint | None = None
-    if remaining > 0:
+    if remaining <= 0:
+        print(
+            f"{run} is already complete ({model.num_timesteps:,} of {config.timesteps:,} "
+            "steps): nothing to train",
+            file=out,
+        )
+    else:
         print(
             f"training {config.algo.upper()} ({config.preset.name}) for {remaining:,} steps on "
             f"{config.n_envs} envs, seed {config.seed} -> {run}",

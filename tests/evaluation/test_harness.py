@@ -228,3 +228,20 @@ def test_parse_conditions() -> None:
     for bad in ("C70", "C:fast", "", "C:70,C:70", "Q:70"):
         with pytest.raises(ValueError):
             parse_conditions(bad)
+
+
+def test_default_passive_commands_the_evaluated_cars_damper_range() -> None:
+    from roadenv.vehicle.params import VehicleParams
+
+    car = {"vehicle": {"c_max": 4000.0}, "episode_seconds": 1.0}
+    auto = evaluate({}, episodes=2, env_options=car, progress=False, psd=False)
+    right = make_agent("passive", params=VehicleParams(c_max=4000.0))
+    wrong = make_agent("passive")  # mapped on the default 300..5000 range
+    ref = evaluate(
+        {"passive": right, "wrong": wrong}, episodes=2, env_options=car, progress=False, psd=False
+    )
+    a = auto.conditions[0].per_episode["passive"]["body_acc_weighted_rms"]
+    b = ref.conditions[0].per_episode["passive"]["body_acc_weighted_rms"]
+    c = ref.conditions[0].per_episode["wrong"]["body_acc_weighted_rms"]
+    np.testing.assert_array_equal(a, b)
+    assert np.all(np.abs(c - b) > 1e-6)
