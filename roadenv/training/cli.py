@@ -281,7 +281,12 @@ def _main(args: argparse.Namespace, argv: list[str]) -> int:
     from roadenv.training.plots import plot_learning_curve
 
     title = f"{config.algo.upper()} ({config.preset.name}, seed {config.seed})"
-    plot_learning_curve(run_dir, title=title)
+    ylabel = "reward per step"
+    custom = config.env_kwargs.get("reward")
+    if custom:
+        items = custom.items() if isinstance(custom, dict) else vars(custom).items()
+        ylabel = "training reward per step (" + ", ".join(f"{k} {v}" for k, v in items) + ")"
+    plot_learning_curve(run_dir, title=title, ylabel=ylabel)
     if options.eval_episodes == 0:
         return 0
     from roadenv.training.evaluation import evaluate_run
@@ -294,6 +299,8 @@ def _main(args: argparse.Namespace, argv: list[str]) -> int:
         for line in check.lines():
             print(f"  {line}")
         refs = {"passive": check.reward_passive, check.best_classical: check.reward_best_classical}
-    plot_learning_curve(run_dir, title=title, references=refs)
+    if custom:
+        refs = {}  # trained on other weights: the test-road references do not apply
+    plot_learning_curve(run_dir, title=title, references=refs, ylabel=ylabel)
     print(f"evaluation: {run_dir / 'eval'}; learning curve: {run_dir / 'learning_curve.png'}")
     return 0

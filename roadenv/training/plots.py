@@ -30,13 +30,15 @@ def plot_learning_curve(
     title: str = "",
     references: Mapping[str, float] | None = None,
     path: str | Path | None = None,
+    ylabel: str = "reward per step",
 ) -> Path:
     """Draw ``learning_curve.png``: episode reward per step vs env steps.
 
     Training episodes (stochastic policy, from ``episodes.csv``) as points with a
     rolling mean; validation (deterministic policy, ``validation.csv``) as a line if
     present; ``references`` (name -> mean reward per step, e.g. passive and the best
-    classical law on the test roads) as horizontal lines.
+    classical law on the test roads) as horizontal lines. Pass references only when
+    they are on the reward the run trained on (``ylabel`` says which reward it is).
     """
     import matplotlib
 
@@ -67,14 +69,15 @@ def plot_learning_curve(
             value, ls=styles[i % len(styles)], color="0.3", lw=1.0, label=f"{name} (test roads)"
         )
     ax.set_xlabel("env steps")
-    ax.set_ylabel("reward per step")
+    ax.set_ylabel(ylabel)
     if ep and ep["timesteps"].size:
         lo = float(np.percentile(ep["reward_per_step"], 5))
         hi = max(float(np.max(ep["reward_per_step"])), *(references or {0: -np.inf}).values())
         ax.set_ylim(min(lo, *(references or {0: np.inf}).values()) - 0.05, hi + 0.05)
     ax.set_title(title or run.name)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     with atomic_path(target) as tmp:
         fig.savefig(tmp, dpi=110)
