@@ -46,7 +46,7 @@ TABLE_COLUMNS: dict[str, tuple[str, float]] = {
 ALPHA = 0.05
 #: Files :func:`save` writes (figures only with ``plots=True``).
 RESULT_FILES = ("results.md", "results.csv", "results.json", "episodes.csv")
-FIGURE_FILES = ("metrics_vs_passive.png", "body_acc_psd.png")
+FIGURE_FILES = ("metrics_vs_passive.png", "body_acc_psd.png", "comfort_vs_tyre.png")
 
 
 def _f(x: float | None) -> float | None:
@@ -268,9 +268,14 @@ def save(result: EvaluationResult, out_dir: str | Path, plots: bool = True) -> l
         atomic_write_text(out / name, text)
         written.append(out / name)
     if plots:
-        from roadenv.plots.eval_plots import plot_metrics_vs_passive, plot_psd
+        from roadenv.plots.eval_plots import (
+            plot_comfort_vs_tyre,
+            plot_metrics_vs_passive,
+            plot_psd,
+        )
 
-        for name, fn in zip(FIGURE_FILES, (plot_metrics_vs_passive, plot_psd), strict=True):
+        plotters = (plot_metrics_vs_passive, plot_psd, plot_comfort_vs_tyre)
+        for name, fn in zip(FIGURE_FILES, plotters, strict=True):
             fig = fn(result)
             with atomic_path(out / name) as tmp:
                 fig.savefig(tmp, dpi=120)

@@ -1,4 +1,5 @@
-"""Figures of an evaluation: key metrics against passive, and the body-acceleration PSD.
+"""Figures of an evaluation: metrics against passive, the body-acceleration PSD, and
+the comfort / tyre-load trade-off.
 
 Built on ``matplotlib.figure.Figure`` (Agg, no pyplot global state); the caller
 writes them (``roadenv.evaluation.report.save`` does so atomically).
@@ -117,5 +118,46 @@ def plot_psd(result: EvaluationResult) -> Figure:
         )
         ax.grid(which="both", alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    return fig
+
+
+def plot_comfort_vs_tyre(result: EvaluationResult) -> Figure:
+    """The ride-comfort / road-holding trade-off: one point per agent, one panel per condition.
+
+    x: RMS dynamic tyre load (mean of the four corners, relative to the static load)
+    against passive [%]; y: Wk-weighted RMS body acceleration against passive [%].
+    Lower left is better on both; error bars are the 95 % confidence intervals of the
+    means, relative to the passive mean.
+    """
+    n_cond = len(result.conditions)
+    fig = Figure(figsize=(6.0, 4.2 * n_cond))
+    axes = fig.subplots(n_cond, 1, squeeze=False)[:, 0]
+    cmap = matplotlib.colormaps["tab10"]
+    xm, ym = "tire_load_rel_rms", "body_acc_weighted_rms"
+    for ax, cond in zip(axes, result.conditions, strict=True):
+        ref = cond.stats[result.reference]
+        for agent in result.agents:
+            sx, sy = cond.stats[agent][xm], cond.stats[agent][ym]
+            x, y = sx.vs_passive_pct, sy.vs_passive_pct
+            if not (np.isfinite(x) and np.isfinite(y)):
+                continue
+            ex = [[100 * (sx.mean - sx.ci95[0]) / ref[xm].mean],
+                  [100 * (sx.ci95[1] - sx.mean) / ref[xm].mean]]  # fmt: skip
+            ey = [[100 * (sy.mean - sy.ci95[0]) / ref[ym].mean],
+                  [100 * (sy.ci95[1] - sy.mean) / ref[ym].mean]]  # fmt: skip
+            is_ref = agent == result.reference
+            color = "k" if is_ref else cmap(result.agents.index(agent) % 10)
+            ax.errorbar(x, y, xerr=ex, yerr=ey, fmt="o", ms=5, color=color, capsize=2, lw=0.8)
+            ax.annotate(agent, (x, y), xytext=(4, 4), textcoords="offset points", fontsize=7)
+        ax.axhline(0.0, color="0.6", lw=0.8)
+        ax.axvline(0.0, color="0.6", lw=0.8)
+        ax.set_xlabel("RMS dynamic tyre load vs passive [%]")
+        ax.set_ylabel("Wk-weighted RMS body acc vs passive [%]")
+        ax.set_title(
+            f"Comfort against road holding, class {cond.road_class}, {cond.speed_kmh:g} km/h",
+            fontsize=9,
+        )
+        ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig

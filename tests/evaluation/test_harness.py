@@ -194,6 +194,7 @@ def test_save_writes_every_file(tmp_path, result_two_conditions) -> None:
             "episodes.csv",
             "metrics_vs_passive.png",
             "body_acc_psd.png",
+            "comfort_vs_tyre.png",
         ]
     )
     for p in written:
@@ -245,3 +246,27 @@ def test_default_passive_commands_the_evaluated_cars_damper_range() -> None:
     c = ref.conditions[0].per_episode["wrong"]["body_acc_weighted_rms"]
     np.testing.assert_array_equal(a, b)
     assert np.all(np.abs(c - b) > 1e-6)
+
+
+def test_tradeoff_figure_puts_each_agent_at_its_changes(result_two_conditions) -> None:
+    from roadenv.plots.eval_plots import plot_comfort_vs_tyre
+
+    res = result_two_conditions
+    fig = plot_comfort_vs_tyre(res)
+    assert len(fig.axes) == len(res.conditions)
+    for ax, cond in zip(fig.axes, res.conditions, strict=True):
+        points = sorted(
+            (round(float(x), 9), round(float(y), 9))
+            for line in ax.lines
+            if line.get_marker() == "o"
+            for x, y in zip(line.get_xdata(), line.get_ydata(), strict=True)
+        )
+        expected = sorted(
+            (
+                round(cond.stats[a]["tire_load_rel_rms"].vs_passive_pct, 9),
+                round(cond.stats[a]["body_acc_weighted_rms"].vs_passive_pct, 9),
+            )
+            for a in res.agents
+        )
+        assert points == expected
+        assert (0.0, 0.0) in points  # passive is the origin
