@@ -261,6 +261,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
+def _reward_label(custom: Any) -> str:
+    """Y label of the learning curve: names the training reward's weights if not the default."""
+    if not custom:
+        return "reward per step"
+    items = custom.items() if isinstance(custom, dict) else vars(custom).items()
+    return "training reward per step (" + ", ".join(f"{k} {v}" for k, v in items) + ")"
+
+
 def _main(args: argparse.Namespace, argv: list[str]) -> int:
     import warnings
 
@@ -281,11 +289,8 @@ def _main(args: argparse.Namespace, argv: list[str]) -> int:
     from roadenv.training.plots import plot_learning_curve
 
     title = f"{config.algo.upper()} ({config.preset.name}, seed {config.seed})"
-    ylabel = "reward per step"
     custom = config.env_kwargs.get("reward")
-    if custom:
-        items = custom.items() if isinstance(custom, dict) else vars(custom).items()
-        ylabel = "training reward per step (" + ", ".join(f"{k} {v}" for k, v in items) + ")"
+    ylabel = _reward_label(custom)
     plot_learning_curve(run_dir, title=title, ylabel=ylabel)
     if options.eval_episodes == 0:
         return 0
@@ -298,9 +303,11 @@ def _main(args: argparse.Namespace, argv: list[str]) -> int:
         print("targets (C, 70 km/h):")
         for line in check.lines():
             print(f"  {line}")
-        refs = {"passive": check.reward_passive, check.best_classical: check.reward_best_classical}
-    if custom:
-        refs = {}  # trained on other weights: the test-road references do not apply
+        if not custom:  # trained on other weights: the default-reward references do not apply
+            refs = {
+                "passive": check.reward_passive,
+                check.best_classical: check.reward_best_classical,
+            }
     plot_learning_curve(run_dir, title=title, references=refs, ylabel=ylabel)
     print(f"evaluation: {run_dir / 'eval'}; learning curve: {run_dir / 'learning_curve.png'}")
     return 0

@@ -137,8 +137,9 @@ def best_classical(
     from roadenv.evaluation import REFERENCE, evaluate
 
     names = [n for n in AGENTS if n != REFERENCE]
+    params = _vehicle(env_options)
     res = evaluate(
-        {n: make_agent(n, params=_vehicle(env_options)) for n in names},
+        {n: make_agent(n, params=params) for n in names},
         episodes=episodes,
         seed=seed,
         conditions=conditions,

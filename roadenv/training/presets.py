@@ -17,20 +17,22 @@ from typing import Any
 
 import torch.nn as nn
 
+from roadenv._validation import check_choice, check_positive
+
 #: Activation functions a preset may name (a lookup table, not ``eval``).
 ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
 #: Learning-rate schedules a preset may name.
 LR_SCHEDULES = ("constant", "linear")
 
 
-def _check_choice(name: str, value: str, choices: tuple[str, ...] | list[str]) -> None:
-    if value not in choices:
-        raise ValueError(f"{name} must be one of {', '.join(choices)}, got {value!r}")
-
-
-def _check_positive(name: str, value: float) -> None:
-    if not value > 0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
+def _check_shared(preset: PPOPreset | SACPreset) -> None:
+    """The checks every preset shares (bad values raise ValueError naming the field)."""
+    for name in ("timesteps", "n_envs", "learning_rate", "batch_size"):
+        check_positive(name, getattr(preset, name))
+    check_choice("lr_schedule", preset.lr_schedule, LR_SCHEDULES)
+    check_choice("activation", preset.activation, ACTIVATIONS)
+    if not 0.0 < preset.gamma <= 1.0:
+        raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
 
 
 def _linear(initial: float) -> Any:
@@ -82,15 +84,8 @@ class PPOPreset:
         return "ppo"
 
     def __post_init__(self) -> None:
-        _check_positive("timesteps", self.timesteps)
-        _check_positive("n_envs", self.n_envs)
-        _check_positive("learning_rate", self.learning_rate)
-        _check_choice("lr_schedule", self.lr_schedule, LR_SCHEDULES)
-        _check_choice("activation", self.activation, list(ACTIVATIONS))
-        _check_positive("n_steps", self.n_steps)
-        _check_positive("batch_size", self.batch_size)
-        if not 0.0 < self.gamma <= 1.0:
-            raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
+        _check_shared(self)
+        check_positive("n_steps", self.n_steps)
 
     def sb3_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``stable_baselines3.PPO`` (without env, seed, device)."""
@@ -154,16 +149,9 @@ class SACPreset:
         return "sac"
 
     def __post_init__(self) -> None:
-        _check_positive("timesteps", self.timesteps)
-        _check_positive("n_envs", self.n_envs)
-        _check_positive("learning_rate", self.learning_rate)
-        _check_choice("lr_schedule", self.lr_schedule, LR_SCHEDULES)
-        _check_choice("activation", self.activation, list(ACTIVATIONS))
-        _check_positive("buffer_size", self.buffer_size)
-        _check_positive("batch_size", self.batch_size)
-        _check_positive("train_freq", self.train_freq)
-        if not 0.0 < self.gamma <= 1.0:
-            raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
+        _check_shared(self)
+        check_positive("buffer_size", self.buffer_size)
+        check_positive("train_freq", self.train_freq)
         if isinstance(self.ent_coef, str) and not self.ent_coef.startswith("auto"):
             raise ValueError(
                 f"ent_coef must be 'auto', 'auto_<init>' or a number, got {self.ent_coef!r}"
