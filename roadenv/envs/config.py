@@ -97,6 +97,7 @@ class RideConfig:
     obs_mode: str = "sensors"  # sensors | full
     preview_points: int = 0  # road heights ahead of each front wheel (0 = no preview)
     preview_distance: float = 5.0  # preview reach ahead of the front axle [m]
+    preview_rear: bool = False  # also preview ahead of each rear wheel (the road already seen)
     sensor_noise: float = 0.0  # Gaussian noise std as a fraction of each channel's scale
     # --- reward and episode end ---------------------------------------------------------
     reward: RewardWeights = field(default_factory=RewardWeights)
@@ -130,6 +131,8 @@ class RideConfig:
             )
         check_in_range("preview_points", self.preview_points, 0, 1000)
         check_in_range("preview_distance", self.preview_distance, 0.0, 100.0, lo_open=True)
+        if not isinstance(self.preview_rear, bool):
+            raise ValueError(f"preview_rear must be True or False, got {self.preview_rear!r}")
         check_in_range("sensor_noise", self.sensor_noise, 0.0, 10.0)
         check_positive("liftoff_seconds", self.liftoff_seconds)
         check_positive("overtravel", self.overtravel)
@@ -176,10 +179,14 @@ class RideConfig:
 
     @property
     def road_length(self) -> float:
-        """Road needed per episode at the highest speed [m], with preview and wheelbase."""
+        """Road needed per episode at the highest speed [m], with the wheelbase.
+
+        The preview does not lengthen it: the road is periodic, so a preview past its
+        end reads its start, and the same seed gives the same road with or without a
+        preview (an agent with preview drives the roads every other agent drives).
+        """
         v_max = self.speed_range_kmh[1] / 3.6
-        reach = self.preview_distance if self.preview_points else 0.0
-        needed = v_max * self.episode_seconds + self.vehicle.wheelbase + reach + 1.0
+        needed = v_max * self.episode_seconds + self.vehicle.wheelbase + 1.0
         # The IFFT road resolves the ISO band's lowest frequency (0.011 cycles/m) only if
         # it is at least 1 / n_min long: short episodes still get a 100 m road.
         return max(needed, MIN_ROAD_LENGTH)

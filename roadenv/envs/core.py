@@ -75,10 +75,11 @@ K_STEP, K_AIRBORNE = 0, 1
     C_OBS_FULL,
     C_NPREVIEW,
     C_PREVIEW_D,
+    C_PREVIEW_REAR,
     C_NOISE,
     C_TERMINAL,
-) = range(24)
-N_CONST = 24
+) = range(25)
+N_CONST = 25
 
 #: Penalty per remaining control step when an episode terminates on a physical failure:
 #: three times the nominal passive cost per step, so that ending an episode early never
@@ -215,6 +216,10 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
             xa = pos[b, 0] + (j + 1) * step
             o[base + j] = _track_at(road[b, 0], k[C_DX], xa)
             o[base + n_prev + j] = _track_at(road[b, 1], k[C_DX], xa)
+            if k[C_PREVIEW_REAR] != 0.0:
+                xr = xa - k[C_WHEELBASE]
+                o[base + 2 * n_prev + j] = _track_at(road[b, 0], k[C_DX], xr)
+                o[base + 3 * n_prev + j] = _track_at(road[b, 1], k[C_DX], xr)
 
 
 @nb.njit(cache=True, inline="always")
@@ -469,7 +474,7 @@ class RideCore:
             full_channels(2 * n_sec) if cfg.obs_mode == "full" else SENSOR_CHANNELS
         ) + tuple(
             (f"preview_{side}_{j}", "m", 0.0)
-            for side in ("left", "right")
+            for side in ("left", "right", "rear_left", "rear_right")[: 4 if cfg.preview_rear else 2]
             for j in range(cfg.preview_points)
         )
         self.obs_dim = len(self.channels)
@@ -539,6 +544,7 @@ class RideCore:
         k[C_OBS_FULL] = 1.0 if cfg.obs_mode == "full" else 0.0
         k[C_NPREVIEW] = cfg.preview_points
         k[C_PREVIEW_D] = cfg.preview_distance
+        k[C_PREVIEW_REAR] = 1.0 if cfg.preview_rear else 0.0
         k[C_NOISE] = cfg.sensor_noise
         k[C_TERMINAL] = TERMINAL_PENALTY_PER_STEP
         return k

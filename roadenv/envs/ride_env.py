@@ -62,7 +62,11 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
 
     With `preview_points=N > 0`, 2N entries follow: road heights ahead of the left
     then the right front wheel, at `preview_distance * (j + 1) / N` metres, as a
-    camera-equipped car sees. `sensor_noise=s` adds Gaussian noise of standard
+    camera-equipped car sees. `preview_rear=True` adds 2N more, the same distances
+    ahead of the left then the right rear wheel: road the front of the car has
+    already passed, which a car that records its preview knows. The preview does
+    not change the road: the same seed gives the same road with or without it.
+    `sensor_noise=s` adds Gaussian noise of standard
     deviation s times a channel scale (1 m/s^2, 0.1 m/s, 0.01 m, 0.1 m/s,
     0.02 rad/s; none on the damper state) to the sensors.
 
@@ -108,8 +112,9 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `(40, 100)`, `coherence="ammon" | "none" | "full"`, `compensate=True`,
     `payload_kg=(0, 300)`, `tyre="unilateral" | "linear"`, `bump_stops=True`,
     `damper_lag=0.015`, `sensor_noise=0.0`, `obs_mode="sensors" | "full"`,
-    `preview_points=0`, `episode_seconds=10`, `control_hz=100`, `substeps=2`
-    (RK4 physics at 200 Hz), `reward=RewardWeights(...)` or a dict of its fields,
+    `preview_points=0`, `preview_rear=False`, `episode_seconds=10`,
+    `control_hz=100`, `substeps=2` (RK4 physics at 200 Hz),
+    `reward=RewardWeights(...)` or a dict of its fields,
     `vehicle=VehicleParams(...)` or a dict. `render_mode="rgb_array"` draws a side
     and a rear view of the car over the road with the four coefficients.
 

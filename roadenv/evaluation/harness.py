@@ -25,7 +25,13 @@ from roadenv.evaluation.stats import MetricStats, summarize
 
 #: Env options an agent's ``env_options`` may set (what its observation and control
 #: rate need); every other option is the evaluation's, the same for all agents.
-POLICY_ENV_KEYS: tuple[str, ...] = ("obs_mode", "preview_points", "preview_distance", "control_hz")
+POLICY_ENV_KEYS: tuple[str, ...] = (
+    "obs_mode",
+    "preview_points",
+    "preview_distance",
+    "preview_rear",
+    "control_hz",
+)
 #: Options set by each condition, not by ``env_options``.
 CONDITION_KEYS: tuple[str, ...] = ("road_class", "speed_kmh")
 #: Name of the reference agent (nominal passive dampers).

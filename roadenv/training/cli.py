@@ -42,7 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
         ),
         formatter_class=argparse.HelpFormatter,
     )
-    g = p.add_argument_group("what to train (must match the saved run on --resume)")
+    g = p.add_argument_group(
+        "what to train (must match the saved run on --resume, except --timesteps)"
+    )
     g.add_argument(
         "--algo", choices=ALGOS, default=None, help="algorithm (default: the preset's, else ppo)"
     )
@@ -56,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--timesteps",
         type=int,
         default=None,
-        help="training budget in env steps (default: the preset's)",
+        help="training budget in env steps (default: the preset's); with --resume, a new budget continues the run to it (constant learning rate only)",
     )
     g.add_argument(
         "--n-envs", type=int, default=None, help="parallel training envs (default: the preset's)"

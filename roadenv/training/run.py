@@ -14,6 +14,7 @@ and a fixed seed a run is reproducible.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shlex
 import shutil
@@ -50,6 +51,8 @@ from roadenv.training.config import (
 
 CONFIG_JSON = "config.json"
 COMMAND_TXT = "command.txt"
+#: config.json field: the budgets a run had before ``--resume --timesteps`` changed it.
+BUDGET_HISTORY = "budget_history"
 TRAINING_JSON = "training.json"
 MODEL = "model.zip"
 VECNORMALIZE = "vecnormalize.pkl"
@@ -193,16 +196,53 @@ def read_saved_config(run_dir: Path) -> tuple[TrainConfig, dict[str, Any]]:
 
 
 def check_resume_config(run_dir: Path, wanted: TrainConfig | None) -> TrainConfig:
-    """The saved config; RunDirError if ``wanted`` (from the command line) differs."""
+    """The config to resume with; RunDirError if ``wanted`` (the command line) differs.
+
+    Only the budget ``timesteps`` may differ from the saved config (to train a run
+    longer): the result is the saved config with ``wanted``'s budget.
+    """
     saved, _ = read_saved_config(run_dir)
-    if wanted is not None:
-        diff = config_mismatch(saved, wanted)
-        if diff:
-            raise RunDirError(
-                f"cannot resume {run_dir}: the command line differs from "
-                f"{run_dir / CONFIG_JSON} in {'; '.join(diff)}"
-            )
-    return saved
+    if wanted is None:
+        return saved
+    diff = config_mismatch(saved, dataclasses.replace(wanted, timesteps=saved.timesteps))
+    if diff:
+        raise RunDirError(
+            f"cannot resume {run_dir}: the command line differs from "
+            f"{run_dir / CONFIG_JSON} in {'; '.join(diff)}"
+        )
+    return dataclasses.replace(saved, timesteps=wanted.timesteps)
+
+
+def _budget_history(doc: dict[str, Any]) -> list[int]:
+    """The earlier budgets of a run whose budget was changed on resume."""
+    hist = doc.get(BUDGET_HISTORY, [])
+    if not isinstance(hist, list) or not all(isinstance(t, int) for t in hist):
+        raise RunDirError(f"{BUDGET_HISTORY} in {CONFIG_JSON} must be a list of integers")
+    return hist
+
+
+def _check_new_budget(run: Path, saved: TrainConfig, config: TrainConfig, done: int) -> None:
+    """RunDirError unless the run can be continued to ``config.timesteps``."""
+    if config.timesteps == saved.timesteps:
+        return
+    if config.preset.lr_schedule != "constant":
+        raise RunDirError(
+            f"cannot change the budget of {run} from {saved.timesteps:,} to "
+            f"{config.timesteps:,} steps: its learning rate follows a "
+            f"{config.preset.lr_schedule!r} schedule over the budget (only 'constant' may change)"
+        )
+    if config.timesteps < done:
+        raise RunDirError(
+            f"--timesteps must be at least the {done:,} steps {run} has trained, "
+            f"got {config.timesteps:,}"
+        )
+
+
+def _command_line(command: str | Sequence[str] | None) -> str:
+    """The command as one shell line (this process's command line by default)."""
+    if command is None:
+        command = [sys.executable, *sys.argv]
+    return command if isinstance(command, str) else shlex.join(command)
 
 
 def prepare_fresh_run_dir(run_dir: Path, overwrite: bool) -> None:
@@ -295,14 +335,22 @@ def train(
     wall_offset = 0.0
     best = -np.inf
     if resume:
-        saved = check_resume_config(run, config)
+        saved, saved_doc = read_saved_config(run)
+        check_resume_config(run, config)
+        history = _budget_history(saved_doc)
+        # A checkpoint matches this config at the current or any earlier budget.
+        accepted = {
+            dataclasses.replace(config, timesteps=t).digest()
+            for t in (config.timesteps, saved.timesteps, *history)
+        }
         ckpt = ck.latest_checkpoint(run)
-        if ckpt.state.get("config_digest") != digest or saved.digest() != digest:
+        if ckpt.state.get("config_digest") not in accepted:
             raise ck.CheckpointError(
                 f"checkpoint {ckpt.path} was written by another configuration than "
                 f"{run / CONFIG_JSON} (config digest {ckpt.state.get('config_digest')!r}, "
-                f"expected {digest!r})"
+                f"expected {saved.digest()!r})"
             )
+        _check_new_budget(run, saved, config, ckpt.num_timesteps)
         from stable_baselines3.common.vec_env import VecNormalize
 
         base = _base_env(config, rng_states=ckpt.state.get("env_rng"))
@@ -339,6 +387,20 @@ def train(
         best = float(ckpt.state.get("best_validation", -np.inf) or -np.inf)
         truncate_csv(run / EPISODES_CSV, ckpt.num_timesteps)
         truncate_csv(run / VALIDATION_CSV, ckpt.num_timesteps)
+        if config.timesteps != saved.timesteps:
+            # Everything checked: record the new budget and the command that set it.
+            saved_doc.update(config.to_dict())
+            saved_doc["config_digest"] = digest
+            saved_doc[BUDGET_HISTORY] = [*history, saved.timesteps]
+            atomic_write_text(run / CONFIG_JSON, json.dumps(saved_doc, indent=2) + "\n")
+            lines = (run / COMMAND_TXT).read_text() if (run / COMMAND_TXT).is_file() else ""
+            atomic_write_text(run / COMMAND_TXT, lines + _command_line(command) + "\n")
+            print(
+                f"budget of {run} raised from {saved.timesteps:,} to {config.timesteps:,} steps"
+                if config.timesteps > saved.timesteps
+                else f"budget of {run} lowered from {saved.timesteps:,} to {config.timesteps:,} steps",
+                file=out,
+            )
         print(
             f"resuming {run} from {ckpt.path.name} at {ckpt.num_timesteps:,} of "
             f"{config.timesteps:,} steps",
@@ -349,11 +411,7 @@ def train(
         atomic_write_text(
             run / CONFIG_JSON, json.dumps(config_document(config, options), indent=2) + "\n"
         )
-        if command is None:
-            command = [sys.executable, *sys.argv]
-        if not isinstance(command, str):
-            command = shlex.join(command)
-        atomic_write_text(run / COMMAND_TXT, command + "\n")
+        atomic_write_text(run / COMMAND_TXT, _command_line(command) + "\n")
         venv = make_training_env(config)
         model = make_model(config, venv, tensorboard_log=tb, verbose=options.verbose)
 

@@ -158,6 +158,48 @@ def test_sigint_checkpoints_and_resume_continues_the_step_count(tmp_path: Path) 
     assert steps == sorted(steps) and steps[-1] <= done
 
 
+def test_resume_with_a_new_budget_trains_the_run_longer(tmp_path: Path) -> None:
+    import dataclasses
+
+    run = tmp_path / "run"
+    cfg = tiny("ppo", 1024)
+    train(cfg, QUIET, run, command="train.py --timesteps 1024")
+    res = train(dataclasses.replace(cfg, timesteps=2048), QUIET, run, resume=True,
+                command="train.py --resume run --timesteps 2048")  # fmt: skip
+    assert res.num_timesteps == 2048 and res.session_timesteps == 1024
+    doc = json.loads((run / "config.json").read_text())
+    assert doc["timesteps"] == 2048 and doc["budget_history"] == [1024]
+    assert (run / "command.txt").read_text().splitlines() == [
+        "train.py --timesteps 1024",
+        "train.py --resume run --timesteps 2048",
+    ]
+    assert latest_checkpoint(run).num_timesteps == 2048
+    # Resuming again at the new budget finds nothing to train.
+    again = train(dataclasses.replace(cfg, timesteps=2048), QUIET, run, resume=True)
+    assert again.session_timesteps == 0
+    # The command line: below the steps already trained is a clear error.
+    proc = run_train("--resume", str(run), "--timesteps", "1000", "--no-progress")
+    assert proc.returncode == 2 and "at least the 2,048 steps" in proc.stderr
+    # Any other field must still match.
+    proc = run_train("--resume", str(run), "--timesteps", "4096", "--n-envs", "8", "--no-progress")
+    assert proc.returncode == 2 and "n_envs" in proc.stderr
+    assert json.loads((run / "config.json").read_text())["timesteps"] == 2048
+
+
+def test_a_linear_learning_rate_budget_cannot_change(tmp_path: Path) -> None:
+    import dataclasses
+
+    from roadenv.training.run import RunDirError
+
+    run = tmp_path / "run"
+    cfg = tiny("ppo", 1024)
+    cfg = dataclasses.replace(cfg, preset=dataclasses.replace(cfg.preset, lr_schedule="linear"))
+    train(cfg, QUIET, run)
+    with pytest.raises(RunDirError, match="'linear' schedule"):
+        train(dataclasses.replace(cfg, timesteps=2048), QUIET, run, resume=True)
+    assert json.loads((run / "config.json").read_text())["timesteps"] == 1024
+
+
 def test_resume_rejects_mismatched_and_corrupted_checkpoints(tmp_path: Path) -> None:
     run = tmp_path / "run"
     train(tiny("ppo", 1024), QUIET, run)
