@@ -202,6 +202,19 @@ _PRESET_LIST: tuple[Preset, ...] = (
         log_std_init=-1.0,
     ),
     PPOPreset(
+        # ppo-default for twice the budget with the learning rate decaying linearly to
+        # zero, so the policy settles at the end instead of jittering about the optimum.
+        name="ppo-long",
+        timesteps=16_000_000,
+        n_envs=32,
+        n_steps=512,
+        batch_size=4096,
+        gamma=0.98,
+        net_arch=(128, 128),
+        log_std_init=-1.0,
+        lr_schedule="linear",
+    ),
+    PPOPreset(
         # A quick look (about 20 s): the old small setting, 16 envs x 256 steps.
         name="ppo-fast",
         timesteps=200_000,
