@@ -96,8 +96,8 @@ class RideConfig:
     # --- observation ------------------------------------------------------------------
     obs_mode: str = "sensors"  # sensors | full
     preview_points: int = 0  # road heights ahead of each front wheel (0 = no preview)
-    preview_distance: float = 5.0  # preview reach ahead of the front axle [m]
-    preview_rear: bool = False  # also preview ahead of each rear wheel (the road already seen)
+    preview_distance: float = 5.0  # preview reach ahead of each previewed wheel [m]
+    preview_rear: bool = False  # also preview ahead of each rear wheel (needs preview_points)
     sensor_noise: float = 0.0  # Gaussian noise std as a fraction of each channel's scale
     # --- reward and episode end ---------------------------------------------------------
     reward: RewardWeights = field(default_factory=RewardWeights)
@@ -133,6 +133,8 @@ class RideConfig:
         check_in_range("preview_distance", self.preview_distance, 0.0, 100.0, lo_open=True)
         if not isinstance(self.preview_rear, bool):
             raise ValueError(f"preview_rear must be True or False, got {self.preview_rear!r}")
+        if self.preview_rear and self.preview_points == 0:
+            raise ValueError("preview_rear=True needs preview_points >= 1, got preview_points=0")
         check_in_range("sensor_noise", self.sensor_noise, 0.0, 10.0)
         check_positive("liftoff_seconds", self.liftoff_seconds)
         check_positive("overtravel", self.overtravel)

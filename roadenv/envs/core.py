@@ -144,7 +144,7 @@ def _track_at(track, dx, x):  # type: ignore[no-untyped-def]
     k = math.floor(u)
     f = u - k
     i0 = int(k)
-    if i0 < 0 or i0 >= n:  # rare: only the rear wheels at the start wrap around
+    if i0 < 0 or i0 >= n:  # the rear wheels at the start, the preview near the end
         i0 %= n
     i1 = i0 + 1
     if i1 == n:

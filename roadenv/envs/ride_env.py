@@ -63,9 +63,10 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     With `preview_points=N > 0`, 2N entries follow: road heights ahead of the left
     then the right front wheel, at `preview_distance * (j + 1) / N` metres, as a
     camera-equipped car sees. `preview_rear=True` adds 2N more, the same distances
-    ahead of the left then the right rear wheel: road the front of the car has
-    already passed, which a car that records its preview knows. The preview does
-    not change the road: the same seed gives the same road with or without it.
+    ahead of the left then the right rear wheel; up to the wheelbase (2.97 m) that
+    is road the front wheels have already passed, which a car that records its
+    preview knows. The preview does not change the road: the same seed gives the
+    same road with or without it.
     `sensor_noise=s` adds Gaussian noise of standard
     deviation s times a channel scale (1 m/s^2, 0.1 m/s, 0.01 m, 0.1 m/s,
     0.02 rad/s; none on the damper state) to the sensors.

@@ -3,9 +3,9 @@
 Common random numbers: in every condition, each agent drives the same ``episodes``
 roads (env i seeded ``seed + i``). The env draws its roads from its seed alone, not
 from the observation mode, so an agent that needs ``obs_mode="full"`` still sees the
-same roads; the harness checks this (a hash of the road buffers) and warns if an
-agent's options changed them (``preview_points`` lengthens the road buffer, which
-changes the realisation).
+same roads, and so does one with a road preview (the preview does not change the
+road buffer). The harness checks this (a hash of the road buffers) and warns if the
+agents' options changed the roads.
 """
 
 from __future__ import annotations
@@ -266,8 +266,8 @@ def evaluate(
             if not cres.roads_match:
                 warnings.warn(
                     f"condition {cls} {v:g} km/h: agents drove different roads (their env "
-                    "options change the road buffer, e.g. preview_points); paired "
-                    "statistics are not common-random-number comparisons",
+                    "options change the road buffer); paired statistics are not "
+                    "common-random-number comparisons",
                     RuntimeWarning,
                     stacklevel=2,
                 )

@@ -37,7 +37,9 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
 
 def _linear(initial: float) -> Any:
     def schedule(progress_remaining: float) -> float:
-        return progress_remaining * initial
+        # SB3 updates the progress after each rollout, so the last PPO update of a
+        # budget that is not a whole number of rollouts sees it slightly below zero.
+        return max(progress_remaining, 0.0) * initial
 
     return schedule
 
@@ -200,19 +202,6 @@ _PRESET_LIST: tuple[Preset, ...] = (
         gamma=0.98,
         net_arch=(128, 128),
         log_std_init=-1.0,
-    ),
-    PPOPreset(
-        # ppo-default for twice the budget with the learning rate decaying linearly to
-        # zero, so the policy settles at the end instead of jittering about the optimum.
-        name="ppo-long",
-        timesteps=16_000_000,
-        n_envs=32,
-        n_steps=512,
-        batch_size=4096,
-        gamma=0.98,
-        net_arch=(128, 128),
-        log_std_init=-1.0,
-        lr_schedule="linear",
     ),
     PPOPreset(
         # A quick look (about 20 s): the old small setting, 16 envs x 256 steps.

@@ -336,7 +336,10 @@ def train(
     best = -np.inf
     if resume:
         saved, saved_doc = read_saved_config(run)
-        check_resume_config(run, config)
+        # The saved config with the given budget (an equal config written otherwise,
+        # e.g. with a default given explicitly, resumes as the saved one).
+        config = check_resume_config(run, config)
+        digest = config.digest()
         history = _budget_history(saved_doc)
         # A checkpoint matches this config at the current or any earlier budget.
         accepted = {
@@ -348,7 +351,7 @@ def train(
             raise ck.CheckpointError(
                 f"checkpoint {ckpt.path} was written by another configuration than "
                 f"{run / CONFIG_JSON} (config digest {ckpt.state.get('config_digest')!r}, "
-                f"expected {saved.digest()!r})"
+                f"expected one of {', '.join(sorted(accepted))})"
             )
         _check_new_budget(run, saved, config, ckpt.num_timesteps)
         from stable_baselines3.common.vec_env import VecNormalize
@@ -389,12 +392,14 @@ def train(
         truncate_csv(run / VALIDATION_CSV, ckpt.num_timesteps)
         if config.timesteps != saved.timesteps:
             # Everything checked: record the new budget and the command that set it.
+            # command.txt first: once config.json has the new budget, the command that
+            # set it is on record.
+            lines = (run / COMMAND_TXT).read_text() if (run / COMMAND_TXT).is_file() else ""
+            atomic_write_text(run / COMMAND_TXT, lines + _command_line(command) + "\n")
             saved_doc.update(config.to_dict())
             saved_doc["config_digest"] = digest
             saved_doc[BUDGET_HISTORY] = [*history, saved.timesteps]
             atomic_write_text(run / CONFIG_JSON, json.dumps(saved_doc, indent=2) + "\n")
-            lines = (run / COMMAND_TXT).read_text() if (run / COMMAND_TXT).is_file() else ""
-            atomic_write_text(run / COMMAND_TXT, lines + _command_line(command) + "\n")
             print(
                 f"budget of {run} raised from {saved.timesteps:,} to {config.timesteps:,} steps"
                 if config.timesteps > saved.timesteps

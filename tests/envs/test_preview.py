@@ -85,6 +85,8 @@ def test_the_preview_does_not_change_the_road() -> None:
     assert len(digests) == 1
 
 
-def test_preview_rear_must_be_a_bool() -> None:
+def test_preview_rear_must_be_a_bool_and_needs_preview_points() -> None:
     with pytest.raises(ValueError, match="preview_rear must be True or False"):
         RoadRideEnv(preview_points=2, preview_rear=1)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="preview_rear=True needs preview_points >= 1"):
+        RoadRideEnv(preview_rear=True)

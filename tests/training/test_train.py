@@ -195,9 +195,51 @@ def test_a_linear_learning_rate_budget_cannot_change(tmp_path: Path) -> None:
     cfg = tiny("ppo", 1024)
     cfg = dataclasses.replace(cfg, preset=dataclasses.replace(cfg.preset, lr_schedule="linear"))
     train(cfg, QUIET, run)
+    before = {n: (run / n).read_bytes() for n in ("config.json", "command.txt", "episodes.csv")}
     with pytest.raises(RunDirError, match="'linear' schedule"):
         train(dataclasses.replace(cfg, timesteps=2048), QUIET, run, resume=True)
-    assert json.loads((run / "config.json").read_text())["timesteps"] == 1024
+    # Refused before anything was written.
+    assert {n: (run / n).read_bytes() for n in before} == before
+
+
+def test_a_budget_raise_cut_short_before_its_first_checkpoint_resumes(tmp_path: Path) -> None:
+    """config.json already at the new budget, the latest checkpoint still at the old one."""
+    import dataclasses
+
+    run = tmp_path / "run"
+    cfg = tiny("ppo", 1024)
+    train(cfg, QUIET, run)
+    raised = dataclasses.replace(cfg, timesteps=2048)
+    doc = json.loads((run / "config.json").read_text())
+    doc.update(raised.to_dict(), config_digest=raised.digest(), budget_history=[1024])
+    (run / "config.json").write_text(json.dumps(doc))
+    assert latest_checkpoint(run).num_timesteps == 1024
+    res = train(raised, QUIET, run, resume=True)
+    assert res.num_timesteps == 2048 and res.session_timesteps == 1024
+    # Without the history the old checkpoint is another configuration's.
+    doc["budget_history"] = []
+    doc["timesteps"] = 4096
+    (run / "config.json").write_text(json.dumps(doc))
+    ckpt = latest_checkpoint(run)
+    old = json.loads((ckpt.path / "state.json").read_text())
+    old["config_digest"] = cfg.digest()
+    (ckpt.path / "state.json").write_text(json.dumps(old))
+    with pytest.raises(CheckpointError, match="written by another configuration"):
+        train(dataclasses.replace(cfg, timesteps=4096), QUIET, run, resume=True)
+
+
+def test_a_checkpoint_of_another_configuration_is_refused(tmp_path: Path) -> None:
+    import dataclasses
+
+    run = tmp_path / "run"
+    cfg = tiny("ppo", 1024)
+    train(cfg, QUIET, run)
+    edited = dataclasses.replace(cfg, preset=dataclasses.replace(cfg.preset, n_epochs=3))
+    doc = json.loads((run / "config.json").read_text())
+    doc.update(edited.to_dict())
+    (run / "config.json").write_text(json.dumps(doc))
+    with pytest.raises(CheckpointError, match="written by another configuration"):
+        train(edited, QUIET, run, resume=True)
 
 
 def test_resume_rejects_mismatched_and_corrupted_checkpoints(tmp_path: Path) -> None:
