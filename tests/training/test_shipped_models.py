@@ -30,3 +30,25 @@ def test_shipped_policy_is_complete_and_acts(name: str) -> None:
     assert c.roads_match
     rew = c.per_episode[name]["mean_reward"]
     assert rew.shape == (2,) and np.all(np.isfinite(rew))
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_policy_meets_the_issue_targets(name: str) -> None:
+    """On the 50 test roads at C, 70 km/h: Wk -15 % or better, tyre load at most +5 %,
+    no more bump contacts than passive, and a better reward than the tuned LQR (the
+    best classical law there). A change to the env that breaks a shipped policy fails
+    here."""
+    from agents import make_agent
+    from roadenv.training.evaluation import target_check
+
+    res = evaluate(
+        {name: load_policy(MODELS / name), "lqr": make_agent("lqr")},
+        episodes=50, seed=0, progress=False, psd=False,
+    )  # fmt: skip
+    assert res.conditions[0].roads_match
+    check = target_check(res, name, "lqr")
+    assert check is not None
+    assert check.comfort_pct <= -15.0, check
+    assert check.tyre_pct <= 5.0, check
+    assert check.bump_contacts <= check.bump_contacts_passive, check
+    assert check.reward > check.reward_best_classical, check
