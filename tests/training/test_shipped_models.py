@@ -32,7 +32,7 @@ def test_shipped_policy_is_complete_and_acts(name: str) -> None:
     assert rew.shape == (2,) and np.all(np.isfinite(rew))
 
 
-@pytest.mark.parametrize("name", ["ppo"])
+@pytest.mark.parametrize("name", SHIPPED)
 def test_shipped_policy_meets_the_issue_targets(name: str) -> None:
     """On the 50 test roads at C, 70 km/h: Wk -15 % or better, tyre load at most +5 %,
     no more bump contacts than passive, and a better reward than the tuned LQR (the
