@@ -113,8 +113,8 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `(40, 100)`, `coherence="ammon" | "none" | "full"`, `compensate=True`,
     `payload_kg=(0, 300)`, `tyre="unilateral" | "linear"`, `bump_stops=True`,
     `damper_lag=0.015`, `sensor_noise=0.0`, `obs_mode="sensors" | "full"`,
-    `preview_points=0`, `preview_rear=False`, `episode_seconds=10`,
-    `control_hz=100`, `substeps=2` (RK4 physics at 200 Hz),
+    `preview_points=0`, `preview_distance=5.0`, `preview_rear=False`,
+    `episode_seconds=10`, `control_hz=100`, `substeps=2` (RK4 physics at 200 Hz),
     `reward=RewardWeights(...)` or a dict of its fields,
     `vehicle=VehicleParams(...)` or a dict. `render_mode="rgb_array"` draws a side
     and a rear view of the car over the road with the four coefficients.

@@ -284,6 +284,8 @@ def _main(args: argparse.Namespace, argv: list[str]) -> int:
     )
     if not result.completed:
         return 128 + int(result.interrupted or 0)
+    if result.session_timesteps == 0:  # a complete run resumed: nothing changed
+        return 0
     print(
         f"trained {result.num_timesteps:,} steps in {result.total_seconds:.0f} s "
         f"({result.steps_per_second:,.0f} steps/s this session); model: {run_dir / 'model.zip'}"

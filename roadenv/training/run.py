@@ -462,28 +462,37 @@ def train(
             wall_offset=wall_offset,
         )
         callbacks.append(validation)
-    last: ck.Checkpoint | None = None
     if remaining <= 0:
+        # A complete run: nothing is trained and nothing is rewritten.
         print(
             f"{run} is already complete ({model.num_timesteps:,} of {config.timesteps:,} "
             "steps): nothing to train",
             file=out,
         )
-    else:
-        print(
-            f"training {config.algo.upper()} ({config.preset.name}) for {remaining:,} steps on "
-            f"{config.n_envs} envs, seed {config.seed} -> {run}",
-            file=out,
+        venv.close()
+        return TrainResult(
+            run_dir=run,
+            num_timesteps=int(model.num_timesteps),
+            session_timesteps=0,
+            session_seconds=0.0,
+            total_seconds=wall_offset,
+            interrupted=None,
+            checkpoint=ck.latest_checkpoint(run).path,
         )
-        out.flush()
-        with stop:
-            model.learn(
-                total_timesteps=remaining,
-                callback=CallbackList(callbacks),
-                reset_num_timesteps=not resume,
-                progress_bar=options.progress_bar,
-                tb_log_name=config.algo,
-            )
+    print(
+        f"training {config.algo.upper()} ({config.preset.name}) for {remaining:,} steps on "
+        f"{config.n_envs} envs, seed {config.seed} -> {run}",
+        file=out,
+    )
+    out.flush()
+    with stop:
+        model.learn(
+            total_timesteps=remaining,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=not resume,
+            progress_bar=options.progress_bar,
+            tb_log_name=config.algo,
+        )
     session_seconds = time.perf_counter() - session_t0
     last = save_checkpoint()
     session_steps = int(model.num_timesteps) - start_steps
@@ -513,5 +522,5 @@ def train(
         session_seconds=session_seconds,
         total_seconds=elapsed(),
         interrupted=stop.received,
-        checkpoint=last.path if last is not None else None,
+        checkpoint=last.path,
     )

@@ -174,9 +174,12 @@ def test_resume_with_a_new_budget_trains_the_run_longer(tmp_path: Path) -> None:
         "train.py --resume run --timesteps 2048",
     ]
     assert latest_checkpoint(run).num_timesteps == 2048
-    # Resuming again at the new budget finds nothing to train.
+    # Resuming again at the new budget finds nothing to train and rewrites nothing.
+    files = [run / "model.zip", run / "training.json", latest_checkpoint(run).path / "state.json"]
+    before = [f.read_bytes() for f in files]
     again = train(dataclasses.replace(cfg, timesteps=2048), QUIET, run, resume=True)
-    assert again.session_timesteps == 0
+    assert again.session_timesteps == 0 and again.num_timesteps == 2048
+    assert [f.read_bytes() for f in files] == before
     # The command line: below the steps already trained is a clear error.
     proc = run_train("--resume", str(run), "--timesteps", "1000", "--no-progress")
     assert proc.returncode == 2 and "at least the 2,048 steps" in proc.stderr
