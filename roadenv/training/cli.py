@@ -220,11 +220,19 @@ def resolve(args: argparse.Namespace) -> tuple[TrainConfig, RunOptions, Path, bo
         saved, doc = read_saved_config(run_dir)
         wanted = None
         if _training_args_given(args):
-            from roadenv.training.presets import get_preset
+            from roadenv.training.presets import DEFAULT_PRESET, get_preset
 
+            algo = args.algo or saved.algo
+            if args.preset is not None:
+                preset = get_preset(args.preset)
+            elif algo != saved.algo:
+                # Another algorithm with its default preset: the mismatch names the algo.
+                preset = get_preset(DEFAULT_PRESET[algo])
+            else:
+                preset = saved.preset
             wanted = TrainConfig(
-                algo=args.algo or saved.algo,
-                preset=get_preset(args.preset) if args.preset is not None else saved.preset,
+                algo=algo,
+                preset=preset,
                 env_kwargs={**saved.env_kwargs, **env_kwargs_from_args(args)},
                 seed=args.seed if args.seed is not None else saved.seed,
                 timesteps=args.timesteps if args.timesteps is not None else saved.timesteps,

@@ -252,6 +252,8 @@ def test_resume_rejects_mismatched_and_corrupted_checkpoints(tmp_path: Path) -> 
     res = run_train("--resume", str(run), "--seed", "7", "--no-progress")
     assert res.returncode == 2
     assert res.stderr.count("\n") == 1 and "seed" in res.stderr
+    res = run_train("--resume", str(run), "--algo", "sac", "--no-progress")
+    assert res.returncode == 2 and "algo (saved 'ppo', given 'sac')" in res.stderr
     # A corrupted checkpoint model.
     ckpt = latest_checkpoint(run)
     ckpt.model.write_bytes(b"not a zip")
