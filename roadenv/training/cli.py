@@ -238,7 +238,7 @@ def resolve(args: argparse.Namespace) -> tuple[TrainConfig, RunOptions, Path, bo
                 timesteps=args.timesteps if args.timesteps is not None else saved.timesteps,
                 n_envs=args.n_envs if args.n_envs is not None else saved.n_envs,
             )
-        config = check_resume_config(run_dir, wanted)
+        config = check_resume_config(run_dir, saved, wanted)
         return config, options_from_args(args, _saved_options(doc)), run_dir, True
     config = make_train_config(
         args.algo,

@@ -195,13 +195,15 @@ def read_saved_config(run_dir: Path) -> tuple[TrainConfig, dict[str, Any]]:
     return train_config_from_document(doc, str(path)), doc
 
 
-def check_resume_config(run_dir: Path, wanted: TrainConfig | None) -> TrainConfig:
+def check_resume_config(
+    run_dir: Path, saved: TrainConfig, wanted: TrainConfig | None
+) -> TrainConfig:
     """The config to resume with; RunDirError if ``wanted`` (the command line) differs.
 
-    Only the budget ``timesteps`` may differ from the saved config (to train a run
-    longer): the result is the saved config with ``wanted``'s budget.
+    ``saved`` is the config of ``run_dir/config.json`` (:func:`read_saved_config`).
+    Only the budget ``timesteps`` may differ from it (to train a run longer): the
+    result is the saved config with ``wanted``'s budget.
     """
-    saved, _ = read_saved_config(run_dir)
     if wanted is None:
         return saved
     diff = config_mismatch(saved, dataclasses.replace(wanted, timesteps=saved.timesteps))
@@ -315,7 +317,7 @@ def train(
 
     Fresh: ``run_dir`` must not hold a run (unless ``overwrite``); writes
     ``config.json`` and ``command.txt`` first. Resume: ``config`` must equal the one
-    in ``run_dir/config.json`` (:func:`check_resume_config` gives the saved one);
+    in ``run_dir/config.json`` except for its budget (:func:`check_resume_config`);
     training continues from the latest checkpoint with its VecNormalize statistics,
     env RNG states, torch RNG state and ``num_timesteps`` until ``config.timesteps``.
 
@@ -338,7 +340,7 @@ def train(
         saved, saved_doc = read_saved_config(run)
         # The saved config with the given budget (an equal config written otherwise,
         # e.g. with a default given explicitly, resumes as the saved one).
-        config = check_resume_config(run, config)
+        config = check_resume_config(run, saved, config)
         digest = config.digest()
         history = _budget_history(saved_doc)
         # A checkpoint matches this config at the current or any earlier budget.
@@ -400,10 +402,9 @@ def train(
             saved_doc["config_digest"] = digest
             saved_doc[BUDGET_HISTORY] = [*history, saved.timesteps]
             atomic_write_text(run / CONFIG_JSON, json.dumps(saved_doc, indent=2) + "\n")
+            verb = "raised" if config.timesteps > saved.timesteps else "lowered"
             print(
-                f"budget of {run} raised from {saved.timesteps:,} to {config.timesteps:,} steps"
-                if config.timesteps > saved.timesteps
-                else f"budget of {run} lowered from {saved.timesteps:,} to {config.timesteps:,} steps",
+                f"budget of {run} {verb} from {saved.timesteps:,} to {config.timesteps:,} steps",
                 file=out,
             )
         print(
@@ -422,6 +423,23 @@ def train(
 
     start_steps = int(model.num_timesteps)
     remaining = config.timesteps - start_steps
+    if remaining <= 0:
+        # A complete run: nothing is trained and nothing is rewritten.
+        print(
+            f"{run} is already complete ({model.num_timesteps:,} of {config.timesteps:,} "
+            "steps): nothing to train",
+            file=out,
+        )
+        venv.close()
+        return TrainResult(
+            run_dir=run,
+            num_timesteps=int(model.num_timesteps),
+            session_timesteps=0,
+            session_seconds=0.0,
+            total_seconds=wall_offset,
+            interrupted=None,
+            checkpoint=ck.latest_checkpoint(run).path,
+        )
     episode_log = EpisodeLog(run / EPISODES_CSV, wall_offset=wall_offset)
     stop = SignalStop()
     session_t0 = time.perf_counter()
@@ -462,23 +480,6 @@ def train(
             wall_offset=wall_offset,
         )
         callbacks.append(validation)
-    if remaining <= 0:
-        # A complete run: nothing is trained and nothing is rewritten.
-        print(
-            f"{run} is already complete ({model.num_timesteps:,} of {config.timesteps:,} "
-            "steps): nothing to train",
-            file=out,
-        )
-        venv.close()
-        return TrainResult(
-            run_dir=run,
-            num_timesteps=int(model.num_timesteps),
-            session_timesteps=0,
-            session_seconds=0.0,
-            total_seconds=wall_offset,
-            interrupted=None,
-            checkpoint=ck.latest_checkpoint(run).path,
-        )
     print(
         f"training {config.algo.upper()} ({config.preset.name}) for {remaining:,} steps on "
         f"{config.n_envs} envs, seed {config.seed} -> {run}",
