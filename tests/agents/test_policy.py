@@ -63,9 +63,13 @@ def test_load_run_directory_and_zip(ppo_run: Path) -> None:
         vn = pickle.load(fh)
     want, _ = pol.model.predict(vn.normalize_obs(obs), deterministic=True)
     np.testing.assert_allclose(actions, np.clip(want, -1, 1), rtol=1e-6)
+    # A single observation acts as a batch of one. (Not as row 0 of the batch of 5:
+    # torch's matmul may round a 1-row and a 5-row product differently in the last
+    # bits, depending on the thread split, which once failed CI by 4e-9.)
     single, _ = pol.predict(obs[0])
     assert single.shape == (4,)
-    np.testing.assert_allclose(single, actions[0], rtol=1e-6)
+    one, _ = pol.predict(obs[:1])
+    np.testing.assert_allclose(single, one[0], rtol=1e-6)
     again = load_policy(ppo_run / "model.zip", name="ppo")
     assert again.name == "ppo"
     np.testing.assert_array_equal(again.predict(obs)[0], actions)
