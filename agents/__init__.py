@@ -1,38 +1,61 @@
 """Controllers for RoadRide-v0: passive dampers, the classical semi-active laws, trained policies.
 
-Every agent has SB3's ``predict(observation, state=None, episode_start=None,
-deterministic=True) -> (actions, state)`` on one observation or a batch, a ``name``
-and ``env_options`` (the observation mode it needs)::
+Every controller is bound to the observation layout it reads, by channel name, and has
+SB3's ``predict(observation, state=None, episode_start=None, deterministic=True) ->
+(actions, state)`` on one observation or a batch, a ``name``, its ``observation_names``
+and the ``env_options`` that reproduce them::
 
+    import gymnasium as gym
     from agents import make_agent, load_policy
-    sky = make_agent("skyhook")            # tuned gains from agents/tuned_gains.json
-    sky = make_agent("skyhook", c_sky=3000)
-    ppo = load_policy("runs/ppo_seed0")    # run directory or its model.zip
+
+    env = gym.make("RoadRide-v0")
+    sky = make_agent("skyhook", env)              # tuned gains from agents/tuned_gains.json
+    sky = make_agent("skyhook", env, c_sky=3000)
+    lqr = make_agent("lqr", gym.make("RoadRide-v0", obs_mode="full"))
+    ppo = load_policy("runs/ppo_seed0")           # bound to the layout it was trained on
 
 Laws: see ``docs/baselines.md``.
 """
 
-from agents.base import Controller, Policy, action_to_damping, damping_to_action
+from agents.base import (
+    Controller,
+    Policy,
+    bind_channels,
+    layout_options_from_names,
+    resolve_layout,
+)
 from agents.laws import (
     ADD,
     Groundhook,
+    Hard,
     Hybrid,
     PassiveController,
     Skyhook,
     SkyhookADD,
     SkyhookOnOff,
+    Soft,
 )
 from agents.lqr import ClippedLQR, LQRDesign, design_lqr
 from agents.policy import SB3Policy, check_policy_path, load_policy
-from agents.registry import AGENTS, GAIN_NAMES, check_agent_name, make_agent, tuned_gains
+from agents.registry import (
+    AGENTS,
+    GAIN_NAMES,
+    TUNED_GAINS_PATH,
+    check_agent_name,
+    default_env_options,
+    make_agent,
+    tuned_gains,
+)
 
 __all__ = [
     "ADD",
     "AGENTS",
     "GAIN_NAMES",
+    "TUNED_GAINS_PATH",
     "ClippedLQR",
     "Controller",
     "Groundhook",
+    "Hard",
     "Hybrid",
     "LQRDesign",
     "PassiveController",
@@ -41,12 +64,15 @@ __all__ = [
     "Skyhook",
     "SkyhookADD",
     "SkyhookOnOff",
-    "action_to_damping",
+    "Soft",
+    "bind_channels",
     "check_agent_name",
     "check_policy_path",
-    "damping_to_action",
+    "default_env_options",
     "design_lqr",
+    "layout_options_from_names",
     "load_policy",
     "make_agent",
+    "resolve_layout",
     "tuned_gains",
 ]

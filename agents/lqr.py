@@ -33,11 +33,11 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-from agents.base import Controller, clipped_ratio
+from agents.base import Controller, LayoutSource, clipped_ratio, corner_channels
 from roadenv._validation import check_nonnegative, check_positive
-from roadenv.envs import core as ec
 from roadenv.envs.config import RewardWeights
-from roadenv.vehicle.model import corner_matrix, mass_matrix, stiffness_matrix
+from roadenv.envs.observation import STATE_NAMES
+from roadenv.vehicle.model import corner_matrix, mass_matrix, state_space, stiffness_matrix
 from roadenv.vehicle.params import VehicleParams
 
 #: Force scale of the control weight [N].
@@ -106,19 +106,16 @@ def design_lqr(
     check_positive("travel_limit", travel_limit)
     check_nonnegative("comfort_gain", comfort_gain)
     check_positive("control_weight", control_weight)
-    m = mass_matrix(p)
-    minv = np.linalg.inv(m)
-    k = stiffness_matrix(p)
+    minv = np.linalg.inv(mass_matrix(p))
     t = corner_matrix(p)
     b_f = force_input_matrix(p)
-    a = np.zeros((14, 14))
-    a[:7, 7:] = np.eye(7)
-    a[7:, :7] = -minv @ k  # C = 0: the damper force is the input
+    # The plain model without passive damping (C = 0): the damper force is the input.
+    a = state_space(p, damping=np.zeros(4)).A
     b = np.zeros((14, 4))
     b[7:, :] = minv @ b_f
     kt = np.zeros((7, 4))
     kt[3:, :] = np.diag(p.tyre_stiffness)
-    g = np.linalg.solve(k, kt)
+    g = np.linalg.solve(stiffness_matrix(p), kt)
     e = np.zeros((14, 4))
     e[:7, :] = -g
     # Cost outputs y = Cy x + Dy F with weights W.
@@ -163,58 +160,59 @@ def design_lqr(
 class ClippedLQR(Controller):
     """Clipped-optimal semi-active law from an LQR on the linear model (``obs_mode="full"``).
 
-    Reads the full observation: the 14 states (indices 0-13) and the road under the
-    wheels (14-17); forms the state relative to the road ``x = [q - G z_r, q']``,
-    the desired body force ``F* = -K x`` and the damper rate ``v_r = T q_b' - z_u'``,
-    and commands ``c = clip(-F*/v_r, c_min, c_max)`` where ``F* v_r < 0``, else c_min.
+    Reads the 14 states of the full observation (``heave`` .. ``wheel_rate_RR``) and the
+    road under the wheels (``road_FL..RR``); forms the state relative to the road
+    ``x = [q - G z_r, q']``, the desired body force ``F* = -K x`` and the damper rate
+    ``v_r = T q_b' - z_u'``, and commands ``c = clip(-F*/v_r, c_min, c_max)`` where
+    ``F* v_r < 0``, else c_min. The design follows the bound env's car, reward weights
+    and travel limit.
 
     Args:
+        env: what the controller is bound to.
         comfort_gain: factor on the heave-acceleration weight (see :func:`design_lqr`).
         control_weight: weight of the squared corner force in kN.
-        params: vehicle (model and damper range).
-        reward: reward weights the cost follows (default the env's).
     """
 
     name = "lqr"
-    min_obs_dim = ec.FULL_ROAD + 4
+    reads = (*STATE_NAMES, *corner_channels("road"))
+    default_env_options: dict[str, Any] = {"obs_mode": "full"}
 
     def __init__(
-        self,
-        comfort_gain: float = 1.0,
-        control_weight: float = 0.01,
-        params: VehicleParams | None = None,
-        reward: RewardWeights | None = None,
+        self, env: LayoutSource, comfort_gain: float = 1.0, control_weight: float = 0.01
     ) -> None:
-        super().__init__(params)
+        super().__init__(env)
         self.comfort_gain = float(comfort_gain)
         self.control_weight = float(control_weight)
+        cfg = self.design_config
         self.design = design_lqr(
-            self.params, reward, comfort_gain=comfort_gain, control_weight=control_weight
+            self.params,
+            cfg.reward,
+            travel_limit=cfg.travel_limit,
+            comfort_gain=comfort_gain,
+            control_weight=control_weight,
         )
         self._t = corner_matrix(self.params)
-        self.env_options = {"obs_mode": "full"}
 
     def gains(self) -> dict[str, Any]:
         return {"comfort_gain": self.comfort_gain, "control_weight": self.control_weight}
 
-    def relative_state(self, obs: np.ndarray) -> np.ndarray:
-        """x = [q - G z_r, q'] (n, 14) from full observations (n, >= 18)."""
-        x = obs[:, ec.FULL_STATE : ec.FULL_STATE + 14].copy()
-        z_r = obs[:, ec.FULL_ROAD : ec.FULL_ROAD + 4]
-        x[:, :7] -= z_r @ self.design.static_gain.T
+    def relative_state(self, read: np.ndarray) -> np.ndarray:
+        """x = [q - G z_r, q'] (n, 14) from the channels the law reads (n, 18)."""
+        x = read[:, :14].copy()
+        x[:, :7] -= read[:, 14:18] @ self.design.static_gain.T
         return x
 
-    def desired_force(self, obs: np.ndarray) -> np.ndarray:
+    def desired_force(self, read: np.ndarray) -> np.ndarray:
         """F* = -K x (n, 4): the LQR's body force at each corner [N], + up."""
-        return -self.relative_state(obs) @ self.design.K.T
+        return -self.relative_state(read) @ self.design.K.T
 
-    def damper_rate(self, obs: np.ndarray) -> np.ndarray:
+    def damper_rate(self, read: np.ndarray) -> np.ndarray:
         """v_r = T q_b' - z_u' (n, 4) [m/s], + in extension."""
-        rates = obs[:, ec.FULL_STATE + 7 : ec.FULL_STATE + 14]
+        rates = read[:, 7:14]
         return rates[:, :3] @ self._t.T - rates[:, 3:7]
 
-    def damping(self, obs: np.ndarray) -> np.ndarray:
-        force = self.desired_force(obs)
-        v_r = self.damper_rate(obs)
+    def damping(self, read: np.ndarray) -> np.ndarray:
+        force = self.desired_force(read)
+        v_r = self.damper_rate(read)
         # The damper's strut force is f = -F = c v_r: realisable where F* v_r < 0.
         return clipped_ratio(-force, v_r, self.c_min, self.c_max, force * v_r < 0.0)

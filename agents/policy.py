@@ -3,15 +3,16 @@
 A run directory (as ``train.py`` writes it) holds:
 
 - ``model.zip``: the SB3 model (PPO or SAC);
-- ``vecnormalize.pkl`` (optional): SB3 ``VecNormalize`` statistics; observations are
-  normalised with its ``obs_rms``, ``epsilon`` and ``clip_obs`` (no venv needed);
-- ``config.json``: at least ``{"algo": "ppo" | "sac", "env_kwargs": {...}}``; the
-  env kwargs become the policy's ``env_options``.
+- ``vecnormalize.pkl``: SB3 ``VecNormalize`` statistics, required when the run's config
+  says it trained on normalised observations; observations are normalised with its
+  ``obs_rms``, ``epsilon`` and ``clip_obs`` (no venv needed);
+- ``config.json``: at least ``{"algo": "ppo" | "sac", "env_kwargs": {...}}``
+  (:func:`roadenv.rundir.read_run_config`). The env kwargs give the observation layout
+  the policy was trained on; the policy is bound to it and refuses any other.
 """
 
 from __future__ import annotations
 
-import json
 import pickle
 import zipfile
 from pathlib import Path
@@ -19,16 +20,27 @@ from typing import Any
 
 import numpy as np
 
-#: The algorithms ``config.json`` may name.
-ALGOS = ("ppo", "sac")
+from agents.base import LayoutSource, resolve_layout
+from roadenv.envs.config import make_config
+from roadenv.envs.observation import layout_options, observation_names
+from roadenv.rundir import (
+    MODEL_ZIP,
+    VECNORMALIZE,
+    RunDirError,
+    normalises_observations,
+    read_run_config,
+)
 
 
 class SB3Policy:
-    """An SB3 model with its observation normalisation, behind the agents' ``predict``.
+    """An SB3 model with its observation normalisation, bound to its training layout.
 
     Attributes:
         name: display name (the run directory's name by default).
-        env_options: the run's ``env_kwargs`` (observation mode, preview, ...).
+        observation_names: the layout the policy was trained on.
+        env_options: the layout options of its training env (observation mode,
+            preview, control rate).
+        train_env_kwargs: every RoadRide-v0 option of its training env.
         model: the loaded SB3 model.
         vecnormalize: the unpickled ``VecNormalize`` (statistics only) or None.
         path: the run directory.
@@ -37,16 +49,39 @@ class SB3Policy:
     def __init__(
         self,
         model: Any,
-        env_options: dict[str, Any],
+        env_kwargs: dict[str, Any],
         vecnormalize: Any = None,
         name: str = "policy",
         path: Path | None = None,
     ) -> None:
+        cfg = make_config(**env_kwargs)
         self.model = model
-        self.env_options = dict(env_options)
+        self.train_env_kwargs = dict(env_kwargs)
+        self.observation_names = observation_names(cfg)
+        self.env_options: dict[str, Any] = layout_options(cfg)
         self.vecnormalize = vecnormalize
         self.name = name
         self.path = path
+
+    def bind(self, env: LayoutSource) -> SB3Policy:
+        """This policy, after checking that ``env`` has its training layout.
+
+        Raises:
+            ValueError: the layouts differ (naming the first channels that differ).
+        """
+        names, _ = resolve_layout(env)
+        if names != self.observation_names:
+            diff = [
+                f"{i}: {a!r} vs {b!r}"
+                for i, (a, b) in enumerate(zip(self.observation_names, names, strict=False))
+                if a != b
+            ][:3]
+            raise ValueError(
+                f"policy {self.name!r} was trained on a {len(self.observation_names)}-channel "
+                f"observation (env options {self.env_options}); the env has "
+                f"{len(names)} channels" + (f", differing at {'; '.join(diff)}" if diff else "")
+            )
+        return self
 
     def normalize(self, observation: np.ndarray) -> np.ndarray:
         """Observations as the policy saw them in training (VecNormalize, if any)."""
@@ -65,7 +100,18 @@ class SB3Policy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """SB3's ``predict`` on normalised observations; float32 actions clipped to [-1, 1]."""
+        """SB3's ``predict`` on normalised observations; float32 actions clipped to [-1, 1].
+
+        Raises:
+            ValueError: the observation's width is not the training layout's.
+        """
+        width = np.shape(observation)[-1] if np.ndim(observation) else 0
+        if np.ndim(observation) not in (1, 2) or width != len(self.observation_names):
+            raise ValueError(
+                f"policy {self.name!r}: trained on an observation of "
+                f"{len(self.observation_names)} channels (env options {self.env_options}); "
+                f"got shape {np.shape(observation)}"
+            )
         actions, state = self.model.predict(
             self.normalize(observation),
             state=state,
@@ -85,9 +131,9 @@ def resolve_run(path: str | Path) -> tuple[Path, Path]:
     """
     p = Path(path)
     if p.is_dir():
-        model = p / "model.zip"
+        model = p / MODEL_ZIP
         if not model.is_file():
-            raise FileNotFoundError(f"no model.zip in the run directory {str(p)!r}")
+            raise FileNotFoundError(f"no {MODEL_ZIP} in the run directory {str(p)!r}")
         return p, model
     if p.is_file():
         if p.suffix.lower() != ".zip":
@@ -96,37 +142,28 @@ def resolve_run(path: str | Path) -> tuple[Path, Path]:
     raise FileNotFoundError(f"model path {str(p)!r} does not exist")
 
 
-def read_run_config(run_dir: Path) -> dict[str, Any]:
-    """``config.json`` of a run: algo (ppo | sac) and env_kwargs; ValueError if malformed."""
-    cfg_path = run_dir / "config.json"
-    if not cfg_path.is_file():
-        raise FileNotFoundError(f"no config.json in the run directory {str(run_dir)!r}")
-    try:
-        cfg = json.loads(cfg_path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{str(cfg_path)!r} is not valid JSON: {exc}") from None
-    if not isinstance(cfg, dict):
-        raise ValueError(f"{str(cfg_path)!r} must hold a JSON object")
-    algo = str(cfg.get("algo", "")).lower()
-    if algo not in ALGOS:
-        raise ValueError(
-            f"{str(cfg_path)!r}: 'algo' must be one of {', '.join(ALGOS)}, got {cfg.get('algo')!r}"
-        )
-    env_kwargs = cfg.get("env_kwargs", {})
-    if not isinstance(env_kwargs, dict):
-        raise ValueError(f"{str(cfg_path)!r}: 'env_kwargs' must be an object")
-    return {**cfg, "algo": algo, "env_kwargs": env_kwargs}
-
-
-def check_policy_path(path: str | Path) -> None:
+def check_policy_path(path: str | Path) -> dict[str, Any]:
     """Fail early (FileNotFoundError / ValueError naming the path) without loading torch.
 
-    Checks the model and config exist, the config is valid and the zip is readable.
+    Checks the model and config exist, the config is valid, its env options are
+    RoadRide-v0's, the zip is readable and the normalisation statistics are there
+    when the run trained on normalised observations. Returns the config document.
     """
     run_dir, model = resolve_run(path)
-    read_run_config(run_dir)
+    cfg = read_run_config(run_dir)
+    try:
+        make_config(**cfg["env_kwargs"])
+    except (TypeError, ValueError) as exc:
+        raise RunDirError(f"{run_dir / 'config.json'}: env_kwargs: {exc}") from exc
     if not zipfile.is_zipfile(model):
         raise ValueError(f"{str(model)!r} is not a valid SB3 model zip (corrupted?)")
+    if normalises_observations(cfg) and not (run_dir / VECNORMALIZE).is_file():
+        raise RunDirError(
+            f"{run_dir}: the run trained on normalised observations "
+            f"(hyperparameters.normalize.norm_obs in config.json) but {VECNORMALIZE} is "
+            "missing; without it the policy would see raw observations"
+        )
+    return cfg
 
 
 def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") -> SB3Policy:
@@ -139,11 +176,11 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
 
     Raises:
         FileNotFoundError: no such path, no model.zip or no config.json.
-        ValueError: malformed config.json, corrupted model zip or vecnormalize.pkl.
+        ValueError: malformed config.json, corrupted model zip or vecnormalize.pkl, or
+            a missing vecnormalize.pkl for a run that normalised its observations.
     """
-    check_policy_path(path)
+    cfg = check_policy_path(path)
     run_dir, model_path = resolve_run(path)
-    cfg = read_run_config(run_dir)
     from stable_baselines3 import PPO, SAC
 
     cls = {"ppo": PPO, "sac": SAC}[cfg["algo"]]
@@ -153,9 +190,16 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
         raise ValueError(
             f"cannot load {str(model_path)!r} as an SB3 {cfg['algo'].upper()} model: "
             f"{type(exc).__name__}: {exc}"
-        ) from None
+        ) from exc
+    layout = observation_names(make_config(**cfg["env_kwargs"]))
+    trained = getattr(getattr(model, "observation_space", None), "shape", None)
+    if trained is not None and tuple(trained) != (len(layout),):
+        raise RunDirError(
+            f"{model_path}: the model observes shape {tuple(trained)}, but the env options in "
+            f"config.json give {len(layout)} channels"
+        )
     vecnormalize = None
-    vn_path = run_dir / "vecnormalize.pkl"
+    vn_path = run_dir / VECNORMALIZE
     if vn_path.is_file():
         try:
             with open(vn_path, "rb") as fh:
@@ -164,10 +208,10 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
         except Exception as exc:
             raise ValueError(
                 f"cannot read VecNormalize statistics {str(vn_path)!r}: {type(exc).__name__}: {exc}"
-            ) from None
+            ) from exc
     return SB3Policy(
         model,
-        env_options=cfg["env_kwargs"],
+        env_kwargs=cfg["env_kwargs"],
         vecnormalize=vecnormalize,
         name=name if name is not None else run_dir.name,
         path=run_dir,

@@ -1,33 +1,34 @@
-"""The registry of classical laws: ``make_agent(name, **params)`` with the tuned gains by default."""
+"""The registry of classical laws: ``make_agent(name, env, **gains)``, tuned gains by default."""
 
 from __future__ import annotations
 
 import functools
 import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from agents import laws
-from agents.base import Controller
+from agents.base import Controller, LayoutSource
 from agents.lqr import ClippedLQR
-from roadenv.vehicle.params import VehicleParams
 
-#: Where :mod:`agents.tune` writes the tuned gains and :func:`make_agent` reads them.
+#: Where ``roadenv tune`` writes the tuned gains and :func:`make_agent` reads them.
 TUNED_GAINS_PATH = Path(__file__).with_name("tuned_gains.json")
 
-#: name -> factory(params=VehicleParams, **gains); the order is the one of ``--agents all``.
-AGENTS: dict[str, Callable[..., Controller]] = {
-    "passive": lambda params=None: laws.PassiveController(params=params),
-    "soft": laws.soft,
-    "hard": laws.hard,
-    "skyhook": laws.Skyhook,
-    "skyhook_onoff": laws.SkyhookOnOff,
-    "groundhook": laws.Groundhook,
-    "hybrid": laws.Hybrid,
-    "add": laws.ADD,
-    "sh_add": laws.SkyhookADD,
-    "lqr": ClippedLQR,
+#: name -> controller class; the order is the one of ``--agents all``.
+AGENTS: dict[str, type[Controller]] = {
+    cls.name: cls
+    for cls in (
+        laws.PassiveController,
+        laws.Soft,
+        laws.Hard,
+        laws.Skyhook,
+        laws.SkyhookOnOff,
+        laws.Groundhook,
+        laws.Hybrid,
+        laws.ADD,
+        laws.SkyhookADD,
+        ClippedLQR,
+    )
 }
 
 #: Tunable parameters of each law (the others have none).
@@ -40,20 +41,31 @@ GAIN_NAMES: dict[str, tuple[str, ...]] = {
 }
 
 
-@functools.lru_cache(maxsize=1)
+@functools.lru_cache(maxsize=4)
 def _tuned_gains_cached(path: str, mtime: float) -> dict[str, dict[str, Any]]:
-    data = json.loads(Path(path).read_text())
-    gains = data.get("gains", {})
-    if not isinstance(gains, dict):
-        raise ValueError(f"{path}: 'gains' must be an object of agent -> parameters")
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"cannot read the tuned gains {path}: {exc}") from exc
+    gains = data.get("gains") if isinstance(data, dict) else None
+    if not isinstance(gains, dict) or not all(isinstance(v, dict) for v in gains.values()):
+        raise ValueError(f"{path}: 'gains' must be an object of agent -> {{parameter: value}}")
     return {str(k): dict(v) for k, v in gains.items()}
 
 
 def tuned_gains(path: str | Path | None = None) -> dict[str, dict[str, Any]]:
-    """The tuned gains per agent from ``agents/tuned_gains.json`` ({} if the file is absent)."""
+    """The tuned gains per agent from ``agents/tuned_gains.json`` (or ``path``).
+
+    Raises:
+        FileNotFoundError: the file does not exist (naming it).
+        ValueError: it is not a readable tuning document (naming it).
+    """
     p = Path(path) if path is not None else TUNED_GAINS_PATH
     if not p.is_file():
-        return {}
+        raise FileNotFoundError(
+            f"the tuned gains file {p} does not exist; run `roadenv tune` to write it, or "
+            "pass tuned=False for the laws' default gains"
+        )
     return dict(_tuned_gains_cached(str(p), p.stat().st_mtime))
 
 
@@ -64,26 +76,30 @@ def check_agent_name(name: str) -> str:
     return name
 
 
-def make_agent(
-    name: str,
-    *,
-    params: VehicleParams | None = None,
-    tuned: bool = True,
-    **gains: Any,
-) -> Controller:
-    """A classical controller by registry name.
+def default_env_options(name: str) -> dict[str, Any]:
+    """Env options that give law ``name`` an observation with the channels it reads."""
+    return dict(AGENTS[check_agent_name(name)].default_env_options)
+
+
+def make_agent(name: str, env: LayoutSource, *, tuned: bool = True, **gains: Any) -> Controller:
+    """A classical controller by registry name, bound to ``env``'s observation layout.
 
     Args:
         name: one of :data:`AGENTS` (passive, soft, hard, skyhook, skyhook_onoff,
             groundhook, hybrid, add, sh_add, lqr).
-        params: vehicle whose damper range the law commands (default Table 1's).
+        env: what the controller is bound to: a RoadRide-v0 env, a Gymnasium vector
+            env, an SB3 VecEnv, a :class:`~roadenv.envs.RideConfig` or a tuple of
+            observation channel names (see :func:`agents.base.resolve_layout`). Its
+            car gives the damper range the law commands.
         tuned: start from the gains in ``agents/tuned_gains.json`` (True) or from the
             class defaults (False).
         **gains: law parameters (see :data:`GAIN_NAMES`); they override the tuned ones.
 
     Raises:
-        ValueError: unknown agent name or a bad parameter value.
-        TypeError: a parameter the law does not have.
+        ValueError: unknown agent name, a bad parameter value, or a layout without a
+            channel the law reads (naming it and the options that provide it).
+        TypeError: a parameter the law does not have, or an ``env`` of another kind.
+        FileNotFoundError: ``tuned=True`` and the tuned gains file is missing.
     """
     check_agent_name(name)
     valid = GAIN_NAMES.get(name, ())
@@ -94,9 +110,7 @@ def make_agent(
             f"valid: {', '.join(valid) if valid else 'none'}"
         )
     kwargs: dict[str, Any] = {}
-    if tuned:
+    if tuned and valid:
         kwargs.update({k: v for k, v in tuned_gains().get(name, {}).items() if k in valid})
     kwargs.update(gains)
-    agent = AGENTS[name](params=params, **kwargs)
-    agent.name = name
-    return agent
+    return AGENTS[name](env, **kwargs)

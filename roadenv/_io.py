@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import contextlib
 import os
-import tempfile
+import secrets
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -20,19 +20,13 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     extension (``np.savez``, matplotlib) behave as they would on the target.
     On any exception the temporary file is removed and the target is untouched.
     The file gets the permissions a plain ``open(path, "w")`` would give it (0666
-    less the umask), not ``mkstemp``'s private 0600.
+    less the umask), not ``mkstemp``'s private 0600, without touching the umask.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(
-        prefix=f".{target.stem}.", suffix=f".tmp{target.suffix}", dir=target.parent
-    )
-    os.close(fd)
-    tmp = Path(tmp_name)
+    tmp = _create_temporary(target)
     try:
         yield tmp
-        if tmp.exists():
-            os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -40,10 +34,23 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def _create_temporary(target: Path) -> Path:
+    """A new empty file beside ``target``, created with mode 0666 (the OS applies the umask).
+
+    ``os.open`` with ``O_CREAT | O_EXCL`` never reuses a name, like ``mkstemp``, but
+    leaves the permissions to the umask as ``open(path, "w")`` does, so nothing here
+    reads or changes the process's umask.
+    """
+    for _ in range(100):
+        name = f".{target.stem}.{secrets.token_hex(4)}.tmp{target.suffix}"
+        candidate = target.parent / name
+        try:
+            fd = os.open(candidate, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except FileExistsError:
+            continue
+        os.close(fd)
+        return candidate
+    raise FileExistsError(f"cannot create a temporary file beside {target}")
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:

@@ -59,6 +59,13 @@ def check_positive_int(name: str, value: Any) -> int:
     return int(value)
 
 
+def check_bool(name: str, value: Any) -> bool:
+    """Return ``value``, or raise if it is not ``True`` or ``False`` (no truthy strings)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
 def check_choice(name: str, value: Any, choices: Iterable[str]) -> str:
     """Return ``value``, or raise if it is not one of ``choices``."""
     options = list(choices)
@@ -77,9 +84,10 @@ def check_finite_array(name: str, value: Any) -> np.ndarray:
 
 
 def _as_float(name: str, value: Any) -> float:
-    if isinstance(value, bool):
+    # A bool or a string is refused even where float() would take it ("5", True).
+    if isinstance(value, (bool, np.bool_, str, bytes)):
         raise ValueError(f"{name} must be a number, got {value!r}")
     try:
         return float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a number, got {value!r}") from exc

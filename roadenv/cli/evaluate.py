@@ -147,14 +147,17 @@ def run(args: argparse.Namespace) -> int:
     env_options: dict[str, Any] = {}
     if args.episode_seconds is not None:
         env_options["episode_seconds"] = args.episode_seconds
+    from agents import default_env_options, load_policy, make_agent
     from roadenv.envs.config import make_config
+    from roadenv.evaluation import evaluate, save, to_markdown
 
     make_config(**env_options)  # a bad option fails here
-
-    from agents import load_policy, make_agent
-    from roadenv.evaluation import evaluate
-
-    pool: dict[str, Any] = {name: make_agent(name) for name in names}
+    # Each law is bound to the layout its channels come in (the harness re-binds it to
+    # every condition's env).
+    pool: dict[str, Any] = {
+        name: make_agent(name, make_config(**env_options, **default_env_options(name)))
+        for name in names
+    }
     for name, path in models:
         pool[name] = load_policy(path, name=name)
     result = evaluate(
@@ -165,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
         env_options=env_options,
         progress=not args.no_progress,
     )
-    written = result.save(out, plots=not args.no_plots)
-    print(result.to_markdown())
+    written = save(result, out, plots=not args.no_plots)
+    print(to_markdown(result))
     print(f"wrote {', '.join(str(p) for p in written)}")
     return 0

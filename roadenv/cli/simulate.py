@@ -46,8 +46,8 @@ def parse_damping(text: str) -> np.ndarray:
         )
     try:
         values = [float(s) for s in parts]
-    except ValueError:
-        raise ValueError(f"damping must be numbers in N s/m, got {text!r}") from None
+    except ValueError as exc:
+        raise ValueError(f"damping must be numbers in N s/m, got {text!r}") from exc
     return check_damping(values[0] if len(values) == 1 else values)
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from roadenv._validation import (
+    check_bool,
     check_choice,
     check_in_range,
     check_nonnegative,
@@ -113,6 +114,8 @@ class RideConfig:
         _pair("speed_kmh", self.speed_kmh, 1.0, 250.0)
         _pair("payload_kg", self.payload_kg, 0.0, 1000.0)
         check_choice("coherence", self.coherence, COHERENCE_MODELS)
+        check_bool("compensate", self.compensate)
+        check_bool("bump_stops", self.bump_stops)
         check_choice("obs_mode", self.obs_mode, OBS_MODES)
         if not isinstance(self.vehicle, VehicleParams):
             raise ValueError("vehicle must be a roadenv.vehicle.VehicleParams")
@@ -131,11 +134,16 @@ class RideConfig:
             )
         check_in_range("preview_points", self.preview_points, 0, 1000)
         check_in_range("preview_distance", self.preview_distance, 0.0, 100.0, lo_open=True)
-        if not isinstance(self.preview_rear, bool):
-            raise ValueError(f"preview_rear must be True or False, got {self.preview_rear!r}")
+        check_bool("preview_rear", self.preview_rear)
         if self.preview_rear and self.preview_points == 0:
             raise ValueError("preview_rear=True needs preview_points >= 1, got preview_points=0")
         check_in_range("sensor_noise", self.sensor_noise, 0.0, 10.0)
+        if self.sensor_noise > 0.0 and self.obs_mode != "sensors":
+            raise ValueError(
+                f"sensor_noise applies to obs_mode='sensors' only (the full observation is "
+                f"the exact state); got sensor_noise={self.sensor_noise!r} with "
+                f"obs_mode={self.obs_mode!r}"
+            )
         check_positive("liftoff_seconds", self.liftoff_seconds)
         check_positive("overtravel", self.overtravel)
         _ = self.model_options  # validates tyre, travel_limit, damper_lag
@@ -194,6 +202,18 @@ class RideConfig:
         return max(needed, MIN_ROAD_LENGTH)
 
 
+def _replace_fields(option: str, base: Any, values: dict[str, Any]) -> Any:
+    """``base`` with the fields in ``values``; an unknown name is a TypeError listing the valid ones."""
+    names = [f.name for f in dataclasses.fields(base)]
+    unknown = sorted(set(values) - set(names))
+    if unknown:
+        raise TypeError(
+            f"unknown {option} field(s) {', '.join(map(repr, unknown))} of RoadRide-v0; "
+            f"valid {option} fields: {', '.join(names)}"
+        )
+    return dataclasses.replace(base, **values)
+
+
 def make_config(config: RideConfig | None = None, **kwargs: Any) -> RideConfig:
     """A RideConfig from an optional base and keyword overrides.
 
@@ -207,10 +227,9 @@ def make_config(config: RideConfig | None = None, **kwargs: Any) -> RideConfig:
         raise TypeError(
             f"unknown RoadRide-v0 option(s) {', '.join(unknown)}; valid options: {', '.join(sorted(names))}"
         )
-    if isinstance(kwargs.get("vehicle"), dict):
-        kwargs["vehicle"] = dataclasses.replace(base.vehicle, **kwargs["vehicle"])
-    if isinstance(kwargs.get("reward"), dict):
-        kwargs["reward"] = dataclasses.replace(base.reward, **kwargs["reward"])
+    for key in ("vehicle", "reward"):
+        if isinstance(kwargs.get(key), dict):
+            kwargs[key] = _replace_fields(key, getattr(base, key), kwargs[key])
     for key in ("road_class", "speed_kmh", "payload_kg"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])

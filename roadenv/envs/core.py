@@ -27,6 +27,23 @@ import numpy as np
 from roadenv.comfort.iso2631 import weighting_sos
 from roadenv.comfort.streaming import sos_filter_sample
 from roadenv.envs.config import RideConfig
+from roadenv.envs.observation import (
+    FULL_DAMPING,
+    FULL_FILTER,
+    FULL_ROAD,
+    FULL_STATE,
+    N_FULL_BASE,
+    N_SENSORS,
+    OBS_BODY_ACC,
+    OBS_BODY_VEL,
+    OBS_DAMPING,
+    OBS_DEFLECTION,
+    OBS_DEFLECTION_RATE,
+    OBS_PITCH_RATE,
+    OBS_ROLL_RATE,
+    SENSOR_CHANNELS,
+    observation_channels,
+)
 from roadenv.road.generate import prepare_lr_synthesis
 from roadenv.road.iso8608 import RoadSpectrum
 from roadenv.vehicle import core as vc
@@ -86,50 +103,7 @@ N_CONST = 25
 #: pays.
 TERMINAL_PENALTY_PER_STEP = 3.0
 
-# --- observation layout -----------------------------------------------------------------
-_C4 = ("FL", "FR", "RL", "RR")
-#: The ``sensors`` observation: what a production semi-active car measures.
-SENSOR_CHANNELS: tuple[tuple[str, str, float], ...] = (
-    *((f"body_acc_{c}", "m/s^2", 1.0) for c in _C4),
-    *((f"body_vel_{c}", "m/s", 0.1) for c in _C4),
-    *((f"deflection_{c}", "m", 0.01) for c in _C4),
-    *((f"deflection_rate_{c}", "m/s", 0.1) for c in _C4),
-    ("pitch_rate", "rad/s", 0.02),
-    ("roll_rate", "rad/s", 0.02),
-    *((f"damping_{c}", "1", 0.0) for c in _C4),
-)
-"""(name, unit, noise scale) of each ``sensors`` entry; noise std = sensor_noise * scale."""
-
-#: The ``full`` observation: the whole state of the episode. The comfort filter's states
-#: follow (two per second-order section of the Wk design at the control rate: 6 at
-#: 100 Hz, 8 from 250 Hz, see :func:`full_channels`).
-FULL_BASE_CHANNELS: tuple[tuple[str, str, float], ...] = (
-    ("heave", "m", 0.0),
-    ("pitch", "rad", 0.0),
-    ("roll", "rad", 0.0),
-    *((f"wheel_{c}", "m", 0.0) for c in _C4),
-    ("heave_rate", "m/s", 0.0),
-    ("pitch_rate", "rad/s", 0.0),
-    ("roll_rate", "rad/s", 0.0),
-    *((f"wheel_rate_{c}", "m/s", 0.0) for c in _C4),
-    *((f"road_{c}", "m", 0.0) for c in _C4),
-    *((f"damping_{c}", "1", 0.0) for c in _C4),
-)
-
-
-def full_channels(n_filter_states: int) -> tuple[tuple[str, str, float], ...]:
-    """The ``full`` observation's channels for a comfort filter of that many states."""
-    return FULL_BASE_CHANNELS + tuple(
-        (f"comfort_filter_{k}", "m/s^2", 0.0) for k in range(n_filter_states)
-    )
-
-
-N_SENSORS = len(SENSOR_CHANNELS)
-N_FULL_BASE = len(FULL_BASE_CHANNELS)
-OBS_BODY_ACC, OBS_BODY_VEL, OBS_DEFLECTION, OBS_DEFLECTION_RATE = 0, 4, 8, 12
-OBS_PITCH_RATE, OBS_ROLL_RATE, OBS_DAMPING = 16, 17, 18
-FULL_STATE, FULL_ROAD, FULL_DAMPING, FULL_FILTER = 0, 14, 18, 22
-
+# --- observation layout (names and indices: roadenv.envs.observation) ---------------------
 _SENSOR_SCALE = np.array([s for _, _, s in SENSOR_CHANNELS])
 
 
@@ -470,13 +444,7 @@ class RideCore:
         self.batch_size = b = int(batch_size)
         self._sos = np.ascontiguousarray(weighting_sos("k", cfg.control_hz))
         n_sec = self._sos.shape[0]
-        self.channels = (
-            full_channels(2 * n_sec) if cfg.obs_mode == "full" else SENSOR_CHANNELS
-        ) + tuple(
-            (f"preview_{side}_{j}", "m", 0.0)
-            for side in ("left", "right", "rear_left", "rear_right")[: 4 if cfg.preview_rear else 2]
-            for j in range(cfg.preview_points)
-        )
+        self.channels = observation_channels(cfg)
         self.obs_dim = len(self.channels)
         self.n_road = _road_samples(cfg.road_length, cfg.road_dx)
         self._opts = vc.pack_options(cfg.model_options)
@@ -593,15 +561,16 @@ class RideCore:
     def step(self, actions: np.ndarray) -> None:
         """Advance every env by one control step under ``actions`` (B, 4) in [-1, 1].
 
-        Values outside the box are clipped; NaN or infinite values raise ValueError.
+        Values outside the box are clipped; any other shape, NaN or infinite values
+        raise ValueError (an array is never reshaped: a (4, 2) array for two envs
+        would scramble the corners).
         """
         a = np.asarray(actions)
         if a.shape != (self.batch_size, 4):
-            a = a.reshape(self.batch_size, 4) if a.size == 4 * self.batch_size else a
-            if a.shape != (self.batch_size, 4):
-                raise ValueError(
-                    f"action must have shape ({self.batch_size}, 4) (one value per corner), got {np.shape(actions)}"
-                )
+            raise ValueError(
+                f"actions must have shape ({self.batch_size}, 4), one row of four damper "
+                f"commands (FL, FR, RL, RR) per env; got shape {a.shape}"
+            )
         if not np.isfinite(a).all():
             raise ValueError("action must be finite: NaN or infinite damper command given")
         self._action[:] = a

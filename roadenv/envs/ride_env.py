@@ -32,7 +32,8 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     linearly to a coefficient in [c_min, c_max] = [300, 5000] N s/m
     (`c = c_min + (a + 1) / 2 (c_max - c_min)`; a = -0.22 is about the nominal passive
     front damping). Values outside the box are clipped; NaN or infinite values
-    raise `ValueError`. The damper follows its command through a first-order lag
+    raise `ValueError`, and so does any shape but `(4,)` (`(N, 4)` in a vector env of
+    N). The damper follows its command through a first-order lag
     (`damper_lag`, 15 ms).
 
     ## Observation Space
@@ -141,23 +142,44 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
         self.observation_space = _common.observation_space(self.core)
         self.observation_names = _common.observation_names(self.core)
         self._renderer: Any = None
+        self._ended = False
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if options:
+            raise ValueError(
+                f"unknown reset option(s) {', '.join(map(repr, sorted(options)))}; "
+                "RoadRide-v0's reset takes no options (set env options in gym.make)"
+            )
         super().reset(seed=seed)
         self.core.rngs[0] = self.np_random
         self.core.reset()
+        self._ended = False
         return self.core.obs[0].copy(), _common.info_row(self.core, 0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        self.core.step(np.asarray(action, dtype=np.float64).reshape(1, -1))
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (4,):
+            raise ValueError(
+                "action must have shape (4,), the damper commands FL, FR, RL, RR in "
+                f"[-1, 1]; got shape {a.shape}"
+            )
+        if self._ended:
+            gym.logger.warn(
+                "RoadRide-v0: step() called after the episode ended (terminated or "
+                "truncated); call reset() first. The car drives on past the episode's end."
+            )
+        self.core.step(a[None, :])
         core = self.core
+        terminated = bool(core.flags[0, ec.F_TERMINATED])
+        truncated = bool(core.flags[0, ec.F_TRUNCATED])
+        self._ended = self._ended or terminated or truncated
         return (
             core.obs[0].copy(),
             float(core.terms[0, ec.T_REWARD]),
-            bool(core.flags[0, ec.F_TERMINATED]),
-            bool(core.flags[0, ec.F_TRUNCATED]),
+            terminated,
+            truncated,
             _common.info_row(core, 0),
         )
 

@@ -41,10 +41,17 @@ class RoadRideSB3VecEnv(VecEnv):
         self.render_mode = render_mode
         super().__init__(int(n_envs), _common.observation_space(self.core), _common.action_space())
         self._actions = np.zeros((self.num_envs, 4))
+        self.observation_names = _common.observation_names(self.core)
         self._renderer: Any = None
 
     # --- SB3 VecEnv API ---------------------------------------------------------------
     def reset(self) -> np.ndarray:
+        given = sorted({k for opts in self._options for k in (opts or {})})
+        if given:
+            raise ValueError(
+                f"unknown reset option(s) {', '.join(map(repr, given))}; RoadRide-v0's "
+                "reset takes no options (set env options when the VecEnv is made)"
+            )
         for i, s in enumerate(self._seeds):
             if s is not None:
                 self.core.rngs[i], _ = seeding.np_random(s)
@@ -55,7 +62,13 @@ class RoadRideSB3VecEnv(VecEnv):
         return self.core.obs.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 4)
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.num_envs, 4):
+            raise ValueError(
+                f"actions must have shape ({self.num_envs}, 4), one row of four damper "
+                f"commands (FL, FR, RL, RR) per env; got shape {a.shape}"
+            )
+        self._actions = a
 
     def step_wait(self) -> VecEnvStepReturn:
         core = self.core

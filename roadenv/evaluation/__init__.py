@@ -1,10 +1,12 @@
 """The evaluation harness: every agent on the same roads, tables with confidence intervals.
 
+    import gymnasium as gym
     from agents import make_agent
-    from roadenv.evaluation import evaluate
-    res = evaluate({"skyhook": make_agent("skyhook")}, episodes=50, seed=0,
+    from roadenv.evaluation import evaluate, save, to_markdown
+    sky = make_agent("skyhook", gym.make("RoadRide-v0"))
+    res = evaluate({"skyhook": sky}, episodes=50, seed=0,
                    conditions=[("C", 70.0), ("B", 100.0)])
-    print(res.to_markdown()); res.save("results/run")
+    print(to_markdown(res)); save(res, "results/run")
 
 See :func:`evaluate` and ``docs/baselines.md``.
 """
@@ -13,13 +15,13 @@ from roadenv.evaluation.harness import (
     CONDITION_KEYS,
     DEFAULT_CONDITIONS,
     POLICY_ENV_KEYS,
-    REFERENCE,
-    ConditionResult,
-    EvaluationResult,
+    bind_agent,
     check_conditions,
     evaluate,
     parse_conditions,
 )
+from roadenv.evaluation.report import save, to_csv, to_dict, to_json, to_markdown
+from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult
 from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, rollout
 from roadenv.evaluation.seeds import (
     DEFAULT_TUNING_SEEDS,
@@ -41,6 +43,7 @@ __all__ = [
     "EvaluationResult",
     "MetricStats",
     "Rollout",
+    "bind_agent",
     "body_acc_psd",
     "check_conditions",
     "check_evaluation_seeds",
@@ -50,5 +53,10 @@ __all__ = [
     "paired_p_value",
     "parse_conditions",
     "rollout",
+    "save",
     "summarize",
+    "to_csv",
+    "to_dict",
+    "to_json",
+    "to_markdown",
 ]

@@ -12,113 +12,23 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from roadenv.envs.config import make_config
+from agents import make_agent
+from roadenv.envs.config import RideConfig, make_config
+from roadenv.envs.observation import LAYOUT_OPTIONS, observation_names
+from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult
 from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
 from roadenv.evaluation.seeds import check_evaluation_seeds
-from roadenv.evaluation.stats import MetricStats, summarize
+from roadenv.evaluation.stats import summarize
 
-#: Env options an agent's ``env_options`` may set (what its observation and control
-#: rate need); every other option is the evaluation's, the same for all agents.
-POLICY_ENV_KEYS: tuple[str, ...] = (
-    "obs_mode",
-    "preview_points",
-    "preview_distance",
-    "preview_rear",
-    "control_hz",
-)
+#: Env options an agent's ``env_options`` may set (its observation layout: mode, preview,
+#: control rate); every other option is the evaluation's, the same for all agents.
+POLICY_ENV_KEYS: tuple[str, ...] = LAYOUT_OPTIONS
 #: Options set by each condition, not by ``env_options``.
 CONDITION_KEYS: tuple[str, ...] = ("road_class", "speed_kmh")
-#: Name of the reference agent (nominal passive dampers).
-REFERENCE = "passive"
 #: The paper's condition (seed paper section 7): ISO class C at 70 km/h.
 DEFAULT_CONDITIONS: tuple[tuple[str, float], ...] = (("C", 70.0),)
-
-
-@dataclass
-class ConditionResult:
-    """All agents on one (road class, speed) condition.
-
-    Attributes:
-        road_class, speed_kmh: the condition.
-        per_episode: agent -> metric -> (episodes,) values, episode i on road seed + i.
-        stats: agent -> metric -> :class:`MetricStats` against passive.
-        psd: agent -> (f [Hz], PSD of the heave acceleration [(m/s^2)^2/Hz]).
-        roads_match: every agent drove the same roads.
-    """
-
-    road_class: str
-    speed_kmh: float
-    per_episode: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
-    stats: dict[str, dict[str, MetricStats]] = field(default_factory=dict)
-    psd: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
-    roads_match: bool = True
-
-    @property
-    def label(self) -> str:
-        return f"{self.road_class} {self.speed_kmh:g} km/h"
-
-
-@dataclass
-class EvaluationResult:
-    """The result of :func:`evaluate`; see :mod:`roadenv.evaluation.report` for the outputs.
-
-    Attributes:
-        conditions: one :class:`ConditionResult` per condition, in the order given.
-        agents: agent names, the reference (passive) first.
-        episodes: episodes per agent and condition.
-        seed: road seed of episode 0 (episode i: seed + i).
-        env_options: env options shared by every agent.
-        agent_info: agent -> {"class", "gains", "env_options"} for the record.
-        reference: the reference agent's name.
-    """
-
-    conditions: list[ConditionResult]
-    agents: list[str]
-    episodes: int
-    seed: int
-    env_options: dict[str, Any]
-    agent_info: dict[str, dict[str, Any]]
-    reference: str = REFERENCE
-
-    def condition(self, road_class: str, speed_kmh: float) -> ConditionResult:
-        """The result of one condition (KeyError if it was not evaluated)."""
-        for c in self.conditions:
-            if c.road_class == road_class and c.speed_kmh == float(speed_kmh):
-                return c
-        raise KeyError(f"condition {road_class} {speed_kmh:g} km/h was not evaluated")
-
-    # Output formats live in roadenv.evaluation.report.
-    def to_dict(self) -> dict[str, Any]:
-        from roadenv.evaluation.report import to_dict
-
-        return to_dict(self)
-
-    def to_json(self) -> str:
-        from roadenv.evaluation.report import to_json
-
-        return to_json(self)
-
-    def to_markdown(self) -> str:
-        from roadenv.evaluation.report import to_markdown
-
-        return to_markdown(self)
-
-    def to_csv(self) -> str:
-        from roadenv.evaluation.report import to_csv
-
-        return to_csv(self)
-
-    def save(self, out_dir: str | Path, plots: bool = True) -> list[Path]:
-        """Write results.{md,csv,json}, episodes.csv and (optionally) the figures, atomically."""
-        from roadenv.evaluation.report import save
-
-        return save(self, out_dir, plots=plots)
 
 
 def parse_conditions(text: str) -> list[tuple[str, float]]:
@@ -135,8 +45,8 @@ def parse_conditions(text: str) -> list[tuple[str, float]]:
             )
         try:
             v = float(speed)
-        except ValueError:
-            raise ValueError(f"condition {item!r}: speed must be a number in km/h") from None
+        except ValueError as exc:
+            raise ValueError(f"condition {item!r}: speed must be a number in km/h") from exc
         out.append((cls.strip().upper(), v))
     if not out:
         raise ValueError("conditions must name at least one CLASS:SPEED_KMH pair")
@@ -159,10 +69,44 @@ def check_conditions(conditions: Sequence[tuple[str, float]]) -> list[tuple[str,
     return out
 
 
-def agent_env_options(agent: Any) -> dict[str, Any]:
-    """The options of :data:`POLICY_ENV_KEYS` that ``agent.env_options`` sets."""
-    opts = dict(getattr(agent, "env_options", {}) or {})
+def agent_env_options(name: str, agent: Any) -> dict[str, Any]:
+    """The options of :data:`POLICY_ENV_KEYS` that ``agent.env_options`` sets.
+
+    Raises:
+        ValueError: the agent is bound to a layout that no env options reproduce.
+    """
+    opts = getattr(agent, "env_options", {})
+    if opts is None:
+        raise ValueError(
+            f"agent {name!r} is bound to a layout given by channel names that no env options "
+            "reproduce; bind it to an env or a RideConfig to evaluate it"
+        )
     return {k: opts[k] for k in POLICY_ENV_KEYS if k in opts}
+
+
+def bind_agent(name: str, agent: Any, env: Any) -> Any:
+    """``agent`` bound to ``env`` (an env or a RideConfig): its ``bind`` if it has one.
+
+    An agent without ``bind`` that names its ``observation_names`` must name the env's;
+    one that names neither is taken as it is (any object with SB3's ``predict``).
+
+    Raises:
+        ValueError: the agent cannot read this env's observation.
+    """
+    names = observation_names(env) if isinstance(env, RideConfig) else env.observation_names
+    try:
+        if callable(getattr(agent, "bind", None)):
+            bound = agent.bind(env)
+        else:
+            bound = agent
+        own = getattr(bound, "observation_names", None)
+        if own is not None and tuple(own) != tuple(names):
+            raise ValueError(
+                f"bound to a {len(own)}-channel observation, the env has {len(names)} channels"
+            )
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"agent {name!r}: {exc}") from exc
+    return bound
 
 
 def _agent_record(agent: Any) -> dict[str, Any]:
@@ -175,9 +119,14 @@ def _agent_record(agent: Any) -> dict[str, Any]:
 
 
 def _env_kwargs(
-    base: Mapping[str, Any], agent: Any, road_class: str, speed_kmh: float
+    base: Mapping[str, Any], name: str, agent: Any, road_class: str, speed_kmh: float
 ) -> dict[str, Any]:
-    return {**base, **agent_env_options(agent), "road_class": road_class, "speed_kmh": speed_kmh}
+    return {
+        **base,
+        **agent_env_options(name, agent),
+        "road_class": road_class,
+        "speed_kmh": speed_kmh,
+    }
 
 
 def evaluate(
@@ -192,10 +141,14 @@ def evaluate(
     """Drive every agent over the same ``episodes`` roads in each condition.
 
     Args:
-        agents: name -> policy (anything with SB3's ``predict`` and ``env_options``,
-            e.g. :func:`agents.make_agent` or :func:`agents.load_policy`). Nominal
-            passive dampers are added as ``"passive"`` if absent: every statistic is
-            against them.
+        agents: name -> policy: a controller of :mod:`agents` (``make_agent``,
+            ``load_policy``), or any object with SB3's ``predict``. In each condition
+            an agent drives an env with its own ``env_options`` (its observation
+            layout) and the evaluation's; a controller is re-bound to that env with
+            its ``bind`` (so a law follows the env's car and reward), and an agent
+            that cannot read the env's layout is refused before any episode runs.
+            Nominal passive dampers are added as ``"passive"`` if absent: every
+            statistic is against them.
         episodes: roads per agent and condition (all run at once in one vector env).
         seed: road seed of episode 0; episode i uses seed + i. Must not overlap the
             tuning seeds (1000..1999, :mod:`roadenv.evaluation.seeds`).
@@ -203,13 +156,14 @@ def evaluate(
         env_options: RoadRide-v0 options for every agent (e.g. ``episode_seconds``,
             ``damper_lag``, ``sensor_noise``); not ``road_class``/``speed_kmh`` (set
             by the conditions). An agent's own ``env_options`` set only
-            :data:`POLICY_ENV_KEYS` (its observation and control rate).
+            :data:`POLICY_ENV_KEYS` (its observation layout and control rate).
         progress: show a tqdm bar over agents x conditions.
         psd: keep the heave-acceleration PSD of each agent (for the figure).
 
     Raises:
-        ValueError: bad episodes/seed/conditions/options, or an agent without predict;
-            all are checked before any episode runs.
+        ValueError: bad episodes/seed/conditions/options, an agent without predict, or
+            an agent that cannot read its env's observation; all are checked before
+            any episode runs.
     """
     check_evaluation_seeds(seed, episodes)
     conds = check_conditions(conditions)
@@ -219,22 +173,21 @@ def evaluate(
         raise ValueError(f"env_options must not set {', '.join(clash)}: the conditions set them")
     pool: dict[str, Any] = {}
     if REFERENCE not in agents:
-        from agents import make_agent
-
         # Nominal passive dampers of the evaluated car (its c_min/c_max map the action).
-        pool[REFERENCE] = make_agent(REFERENCE, params=make_config(**base).vehicle)
+        pool[REFERENCE] = make_agent(REFERENCE, make_config(**base))
     for name, agent in agents.items():
         if not callable(getattr(agent, "predict", None)):
             raise ValueError(f"agent {name!r} has no predict(observation, ...) method")
         pool[str(name)] = agent
     order = [REFERENCE] + [n for n in pool if n != REFERENCE]
-    # Validate every env configuration before running anything.
+    # Validate every env configuration and binding before running anything.
     for cls, v in conds:
         for name in order:
             try:
-                make_config(**_env_kwargs(base, pool[name], cls, v))
+                cfg = make_config(**_env_kwargs(base, name, pool[name], cls, v))
             except TypeError as exc:
-                raise ValueError(f"agent {name!r}: {exc}") from None
+                raise ValueError(f"agent {name!r}: {exc}") from exc
+            bind_agent(name, pool[name], cfg)
 
     from tqdm.auto import tqdm
 
@@ -247,12 +200,12 @@ def evaluate(
             digests: set[str] = set()
             rolls: dict[str, Rollout] = {}
             for name in order:
-                agent = pool[name]
                 bar.set_postfix_str(f"{cls} {v:g} km/h: {name}")
-                kwargs = _env_kwargs(base, agent, cls, v)
+                kwargs = _env_kwargs(base, name, pool[name], cls, v)
                 key = repr(sorted(kwargs.items()))
                 if key not in envs:
                     envs[key] = env_for(episodes, kwargs)
+                agent = bind_agent(name, pool[name], envs[key])
                 r = rollout(agent, envs[key], seed, record=psd)
                 rolls[name] = r
                 digests.add(r.road_digest)

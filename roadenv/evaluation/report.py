@@ -21,13 +21,12 @@ import io
 import json
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from roadenv._io import atomic_path, atomic_write_text
+from roadenv.evaluation.figures import plot_comfort_vs_tyre, plot_metrics_vs_passive, plot_psd
+from roadenv.evaluation.results import EvaluationResult
 from roadenv.evaluation.rollout import METRICS
-
-if TYPE_CHECKING:
-    from roadenv.evaluation.harness import EvaluationResult
 
 #: Columns of the markdown table: metric -> (header, display scale).
 TABLE_COLUMNS: dict[str, tuple[str, float]] = {
@@ -268,19 +267,10 @@ def save(result: EvaluationResult, out_dir: str | Path, plots: bool = True) -> l
         atomic_write_text(out / name, text)
         written.append(out / name)
     if plots:
-        from roadenv.plots.eval_plots import (
-            plot_comfort_vs_tyre,
-            plot_metrics_vs_passive,
-            plot_psd,
-        )
-
         plotters = (plot_metrics_vs_passive, plot_psd, plot_comfort_vs_tyre)
         for name, fn in zip(FIGURE_FILES, plotters, strict=True):
             fig = fn(result)
             with atomic_path(out / name) as tmp:
                 fig.savefig(tmp, dpi=120)
-            import matplotlib.pyplot as plt
-
-            plt.close(fig)
             written.append(out / name)
     return written

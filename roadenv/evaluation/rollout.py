@@ -80,11 +80,19 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
     """Run the first episode of every env of ``env`` (a RoadRideVectorEnv) under ``policy``.
 
     Args:
-        policy: any object with SB3's ``predict`` (batched observations).
+        policy: any object with SB3's ``predict`` (batched observations); one that
+            names its ``observation_names`` must name the env's (ValueError otherwise).
         env: the vector env; it is reset with ``seed`` (env i seeded seed + i).
         seed: road seed of env 0.
         record: keep the heave acceleration record (for the PSD).
     """
+    own = getattr(policy, "observation_names", None)
+    if own is not None and tuple(own) != tuple(env.observation_names):
+        raise ValueError(
+            f"{getattr(policy, 'name', type(policy).__name__)}: bound to a {len(own)}-channel "
+            f"observation, the env has {len(env.observation_names)} channels; bind the "
+            "controller to this env"
+        )
     n = env.num_envs
     cfg = env.config
     max_steps = cfg.n_steps

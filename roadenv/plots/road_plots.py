@@ -2,7 +2,7 @@
 
 All figures use temporal frequency [Hz] at the driving speed, as in the paper, with
 the ISO 8608 line Gq(f) = Gd(f / V) / V (eq. 2). They are built on
-``matplotlib.figure.Figure`` (Agg, no pyplot global state) and written atomically.
+``matplotlib.figure.Figure`` (no pyplot, no backend set) and written atomically.
 """
 
 from __future__ import annotations
@@ -11,10 +11,6 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-
-import matplotlib
-
-matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402

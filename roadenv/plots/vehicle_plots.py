@@ -10,7 +10,7 @@
   for c_min, the passive setting and c_max, with simulated steady-state points
   (:func:`roadenv.vehicle.simulate.sine_response`) on the passive curve.
 
-Built on ``matplotlib.figure.Figure`` (Agg, no pyplot state) and written atomically.
+Built on ``matplotlib.figure.Figure`` (no pyplot, no backend set) and written atomically.
 """
 
 from __future__ import annotations
@@ -18,10 +18,6 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 from pathlib import Path
-
-import matplotlib
-
-matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402

@@ -94,15 +94,15 @@ def check_coherence_values(values: ArrayLike, shape: tuple[int, ...] | None = No
     """Return ``values`` as float64, or raise ValueError naming ``coherence`` and [0, 1]."""
     try:
         arr = np.asarray(values, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"coherence must return numbers in [0, 1], got {values!r}") from None
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"coherence must return numbers in [0, 1], got {values!r}") from exc
     if shape is not None:
         try:
             arr = np.broadcast_to(arr, shape)
-        except ValueError:
+        except ValueError as exc:
             raise ValueError(
                 f"coherence must return an array of shape {shape}, got shape {arr.shape}"
-            ) from None
+            ) from exc
     bad = ~np.isfinite(arr) | (arr < 0.0) | (arr > 1.0)
     if np.any(bad):
         i = int(np.flatnonzero(bad.ravel())[0])

@@ -126,7 +126,7 @@ def _read_csv(path: Path) -> dict[str, NDArray[np.float64]]:
     try:
         data = np.loadtxt(path, delimiter=",", skiprows=n_skip, ndmin=2, comments="#")
     except ValueError as exc:
-        raise ValueError(f"{path}: unreadable CSV data ({exc})") from None
+        raise ValueError(f"{path}: unreadable CSV data ({exc})") from exc
     if data.shape[0] < 2 or data.shape[1] != len(names):
         raise ValueError(
             f"{path}: CSV must hold >= 2 data rows of {len(names)} columns, got shape {data.shape}"
@@ -145,7 +145,7 @@ def _read(path: PathLike) -> dict[str, NDArray[np.float64]]:
         with np.load(p, allow_pickle=False) as npz:
             cols = {k: np.asarray(npz[k], dtype=np.float64) for k in npz.files}
     except (OSError, ValueError) as exc:
-        raise ValueError(f"{p}: not a readable .npz file ({exc})") from None
+        raise ValueError(f"{p}: not a readable .npz file ({exc})") from exc
     if "z_left" in cols or "z_right" in cols:
         wanted: tuple[str, ...] = MEASURED_COLUMNS
     else:

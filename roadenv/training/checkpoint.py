@@ -217,7 +217,7 @@ def latest_checkpoint(run_dir: Path) -> Checkpoint:
         doc = json.loads(latest.read_text())
         name = str(doc["checkpoint"])
     except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError) as exc:
-        raise CheckpointError(f"corrupted checkpoint index {latest}: {exc}") from None
+        raise CheckpointError(f"corrupted checkpoint index {latest}: {exc}") from exc
     path = root / name
     state_path = path / STATE
     if not state_path.is_file():
@@ -227,7 +227,7 @@ def latest_checkpoint(run_dir: Path) -> Checkpoint:
         n = int(state["num_timesteps"])
         files = dict(state["files"])
     except (json.JSONDecodeError, UnicodeDecodeError, KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(f"corrupted checkpoint state {state_path}: {exc}") from None
+        raise CheckpointError(f"corrupted checkpoint state {state_path}: {exc}") from exc
     for fname, digest in files.items():
         fpath = path / fname
         if not fpath.is_file():

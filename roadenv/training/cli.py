@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from roadenv.rundir import ALGOS
 from roadenv.training.checkpoint import CheckpointError
 from roadenv.training.config import (
     RunOptions,
@@ -25,7 +26,7 @@ from roadenv.training.config import (
     parse_env_kwargs,
     parse_env_value,
 )
-from roadenv.training.presets import ALGOS, PRESETS
+from roadenv.training.presets import PRESETS
 
 PROG = "train.py"
 DEFAULT_RUNS = Path("runs")
@@ -280,9 +281,6 @@ def _reward_label(custom: Any) -> str:
 
 
 def _main(args: argparse.Namespace, argv: list[str]) -> int:
-    import warnings
-
-    warnings.filterwarnings("ignore", message="The `render_mode` attribute")
     config, options, run_dir, resume = resolve(args)
     from roadenv.training.run import train
 
@@ -306,10 +304,11 @@ def _main(args: argparse.Namespace, argv: list[str]) -> int:
     plot_learning_curve(run_dir, title=title, ylabel=ylabel)
     if options.eval_episodes == 0:
         return 0
+    from roadenv.evaluation import to_markdown
     from roadenv.training.evaluation import evaluate_run
 
     res, check = evaluate_run(run_dir, config, options)
-    print(res.to_markdown())
+    print(to_markdown(res))
     refs: dict[str, float] = {}
     if check is not None:
         print("targets (C, 70 km/h):")

@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from roadenv.envs.config import RewardWeights, RideConfig, make_config
+from roadenv.rundir import ALGOS
 from roadenv.training.presets import (
-    ALGOS,
     DEFAULT_PRESET,
     Preset,
     get_preset,
@@ -78,13 +78,13 @@ def _parse_scalar(key: str, raw: str, like: Any) -> Any:
     if isinstance(like, int):
         try:
             return int(text)
-        except ValueError:
-            raise ValueError(f"--env-kwarg {key}: expected an integer, got {raw!r}") from None
+        except ValueError as exc:
+            raise ValueError(f"--env-kwarg {key}: expected an integer, got {raw!r}") from exc
     if isinstance(like, float):
         try:
             return float(text)
-        except ValueError:
-            raise ValueError(f"--env-kwarg {key}: expected a number, got {raw!r}") from None
+        except ValueError as exc:
+            raise ValueError(f"--env-kwarg {key}: expected a number, got {raw!r}") from exc
     if isinstance(like, str):
         return text
     raise ValueError(f"--env-kwarg {key}: options of type {type(like).__name__} cannot be set here")
@@ -357,9 +357,9 @@ def train_config_from_document(doc: Mapping[str, Any], source: str) -> TrainConf
         timesteps = int(doc["timesteps"])
         n_envs = int(doc["n_envs"])
     except KeyError as exc:
-        raise ValueError(f"{source}: missing field {exc.args[0]!r}") from None
+        raise ValueError(f"{source}: missing field {exc.args[0]!r}") from exc
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{source}: malformed field: {exc}") from None
+        raise ValueError(f"{source}: malformed field: {exc}") from exc
     if not isinstance(hyper, dict):
         raise ValueError(f"{source}: field 'hyperparameters' must be an object")
     if hyper.get("name") != preset_name:
@@ -370,7 +370,7 @@ def train_config_from_document(doc: Mapping[str, Any], source: str) -> TrainConf
     try:
         preset = preset_from_dict(algo, hyper)
     except ValueError as exc:
-        raise ValueError(f"{source}: field 'hyperparameters': {exc}") from None
+        raise ValueError(f"{source}: field 'hyperparameters': {exc}") from exc
     if not isinstance(env_kwargs, dict):
         raise ValueError(f"{source}: field 'env_kwargs' must be an object")
     try:
@@ -383,7 +383,7 @@ def train_config_from_document(doc: Mapping[str, Any], source: str) -> TrainConf
             n_envs=n_envs,
         )
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{source}: {exc}") from None
+        raise ValueError(f"{source}: {exc}") from exc
 
 
 def config_mismatch(saved: TrainConfig, wanted: TrainConfig) -> list[str]:

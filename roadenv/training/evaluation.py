@@ -119,11 +119,12 @@ def _shared_env_options(env_kwargs: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in env_kwargs.items() if k not in skip}
 
 
-def _vehicle(env_options: Mapping[str, Any]) -> Any:
-    """The car of these env options: the classical laws command its damper range."""
+def _law(name: str, env_options: Mapping[str, Any]) -> Any:
+    """Classical law ``name`` bound to the evaluated car with the layout its channels need."""
+    from agents import default_env_options, make_agent
     from roadenv.envs.config import make_config
 
-    return make_config(**env_options).vehicle
+    return make_agent(name, make_config(**env_options, **default_env_options(name)))
 
 
 def best_classical(
@@ -133,13 +134,12 @@ def best_classical(
     env_options: Mapping[str, Any],
 ) -> str:
     """The classical law (tuned gains, not passive) with the best mean reward on these roads."""
-    from agents import AGENTS, make_agent
+    from agents import AGENTS
     from roadenv.evaluation import REFERENCE, evaluate
 
     names = [n for n in AGENTS if n != REFERENCE]
-    params = _vehicle(env_options)
     res = evaluate(
-        {n: make_agent(n, params=params) for n in names},
+        {n: _law(n, env_options) for n in names},
         episodes=episodes,
         seed=seed,
         conditions=conditions,
@@ -179,8 +179,8 @@ def evaluate_run(
     """
     import sys
 
-    from agents import load_policy, make_agent
-    from roadenv.evaluation import evaluate
+    from agents import load_policy
+    from roadenv.evaluation import evaluate, save
 
     out = log if log is not None else sys.stdout
     run = Path(run_dir)
@@ -196,10 +196,9 @@ def evaluate_run(
     if best is None:
         best = names[0] if names else "passive"
     agent_name = config.algo
-    params = _vehicle(env_options)
-    pool: dict[str, Any] = {"passive": make_agent("passive", params=params)}
+    pool: dict[str, Any] = {"passive": _law("passive", env_options)}
     for n in names:
-        pool[n] = make_agent(n, params=params)
+        pool[n] = _law(n, env_options)
     pool[agent_name] = load_policy(run, name=agent_name)
     result = evaluate(
         pool,
@@ -209,7 +208,7 @@ def evaluate_run(
         env_options=env_options,
         progress=options.progress_bar,
     )
-    result.save(run / EVAL_DIR)
+    save(result, run / EVAL_DIR)
     check = target_check(result, agent_name, best)
     if check is not None:
         atomic_write_text(

@@ -40,16 +40,14 @@ def plot_learning_curve(
     classical law on the test roads) as horizontal lines. Pass references only when
     they are on the reward the run trained on (``ylabel`` says which reward it is).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     run = Path(run_dir)
     target = Path(path) if path is not None else run / LEARNING_CURVE
     ep = read_csv(run / EPISODES_CSV)
     val = read_csv(run / VALIDATION_CSV)
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.subplots()
     if ep and ep["timesteps"].size:
         x, y = ep["timesteps"], ep["reward_per_step"]
         ax.plot(x, y, ".", ms=2, alpha=0.25, color="tab:blue", label="training episodes")
@@ -81,5 +79,4 @@ def plot_learning_curve(
     fig.tight_layout()
     with atomic_path(target) as tmp:
         fig.savefig(tmp, dpi=110)
-    plt.close(fig)
     return target

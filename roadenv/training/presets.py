@@ -231,7 +231,6 @@ PRESETS: dict[str, Preset] = {p.name: p for p in _PRESET_LIST}
 #: The preset ``--algo`` picks when ``--preset`` is not given.
 DEFAULT_PRESET: dict[str, str] = {"ppo": "ppo-default", "sac": "sac-default"}
 #: The algorithms train.py trains.
-ALGOS = ("ppo", "sac")
 
 
 def get_preset(name: str) -> Preset:
@@ -273,7 +272,7 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
     try:
         return cls(**kw)
     except TypeError as exc:
-        raise ValueError(str(exc)) from None
+        raise ValueError(str(exc)) from exc
 
 
 def _plain(v: Any) -> Any:

@@ -30,6 +30,14 @@ from typing import Any
 import numpy as np
 
 from roadenv._io import atomic_path, atomic_write_text
+from roadenv.rundir import (
+    COMMAND_TXT,
+    CONFIG_JSON,
+    MODEL_ZIP,
+    VECNORMALIZE,
+    RunDirError,
+    read_run_config,
+)
 from roadenv.training import checkpoint as ck
 from roadenv.training.callbacks import (
     EPISODES_CSV,
@@ -49,13 +57,10 @@ from roadenv.training.config import (
     train_config_from_document,
 )
 
-CONFIG_JSON = "config.json"
-COMMAND_TXT = "command.txt"
 #: config.json field: the budgets a run had before ``--resume --timesteps`` changed it.
 BUDGET_HISTORY = "budget_history"
 TRAINING_JSON = "training.json"
-MODEL = "model.zip"
-VECNORMALIZE = "vecnormalize.pkl"
+MODEL = MODEL_ZIP
 BEST_DIR = "best"
 TENSORBOARD_DIR = "tensorboard"
 #: Everything a run writes at the top of its directory (``--overwrite`` removes these only).
@@ -70,10 +75,6 @@ RUN_FILES = (
     "learning_curve.png",
 )
 RUN_DIRS = (ck.CHECKPOINT_DIR, BEST_DIR, TENSORBOARD_DIR, "eval")
-
-
-class RunDirError(ValueError):
-    """A run directory that cannot be used as asked (exists, missing, mismatched)."""
 
 
 @dataclass(frozen=True)
@@ -183,16 +184,11 @@ def env_rng_states(venv: Any) -> list[dict[str, Any]]:
 
 def read_saved_config(run_dir: Path) -> tuple[TrainConfig, dict[str, Any]]:
     """The TrainConfig and the document saved in ``run_dir/config.json``."""
-    path = run_dir / CONFIG_JSON
-    if not path.is_file():
-        raise RunDirError(f"cannot resume: {path} does not exist")
     try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise RunDirError(f"cannot resume: {path} is not valid JSON ({exc})") from None
-    if not isinstance(doc, dict):
-        raise RunDirError(f"cannot resume: {path} must hold a JSON object")
-    return train_config_from_document(doc, str(path)), doc
+        doc = read_run_config(run_dir)
+    except RunDirError as exc:
+        raise RunDirError(f"cannot resume: {exc}") from exc
+    return train_config_from_document(doc, str(run_dir / CONFIG_JSON)), doc
 
 
 def check_resume_config(
@@ -287,7 +283,7 @@ def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
     env = env_for(episodes, config.env_kwargs)
 
     def evaluate(model: Any) -> dict[str, float]:
-        policy = SB3Policy(model, env_options=config.env_kwargs, vecnormalize=venv, name="val")
+        policy = SB3Policy(model, env_kwargs=config.env_kwargs, vecnormalize=venv, name="val")
         r = rollout(policy, env, VALIDATION_SEED, record=False)
         return {
             k: float(np.mean(r.metrics[k]))
@@ -364,7 +360,7 @@ def train(
         except Exception as exc:
             raise ck.CheckpointError(
                 f"cannot load VecNormalize statistics {ckpt.vecnormalize}: {type(exc).__name__}: {exc}"
-            ) from None
+            ) from exc
         venv.training = True
         try:
             model = cls.load(
@@ -373,7 +369,7 @@ def train(
         except Exception as exc:
             raise ck.CheckpointError(
                 f"cannot load model {ckpt.model}: {type(exc).__name__}: {exc}"
-            ) from None
+            ) from exc
         if int(model.num_timesteps) != ckpt.num_timesteps:
             raise ck.CheckpointError(
                 f"checkpoint {ckpt.path}: model.zip is at {model.num_timesteps} steps, "
@@ -385,7 +381,7 @@ def train(
             except Exception as exc:
                 raise ck.CheckpointError(
                     f"cannot load replay buffer {ckpt.replay_buffer}: {type(exc).__name__}: {exc}"
-                ) from None
+                ) from exc
         if "torch_rng" in ckpt.state:
             ck.torch_rng_from_json(ckpt.state["torch_rng"])
         wall_offset = float(ckpt.state.get("elapsed_s", 0.0))
@@ -486,6 +482,12 @@ def train(
         file=out,
     )
     out.flush()
+    if tb is None:
+        # SB3 makes an SB3-<date> folder in the system's temp directory when it has no
+        # logger folder: give it the run directory (nothing is written there but stdout).
+        from stable_baselines3.common.logger import configure
+
+        model.set_logger(configure(str(run), ["stdout"] if options.verbose >= 1 else []))
     with stop:
         model.learn(
             total_timesteps=remaining,

@@ -137,10 +137,10 @@ def check_damping(damping: ArrayLike) -> NDArray[np.float64]:
     """
     try:
         arr = np.asarray(damping, dtype=np.float64)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError) as exc:
         raise ValueError(
             f"damping must be a number or four numbers [N s/m], got {damping!r}"
-        ) from None
+        ) from exc
     if arr.ndim == 0:
         arr = np.full(4, float(arr))
     if arr.shape != (4,):

@@ -8,12 +8,15 @@ from scipy.linalg import solve_continuous_are
 
 from agents import make_agent
 from agents.lqr import ClippedLQR, design_lqr, force_input_matrix
-from roadenv.envs import core as ec
+from roadenv.envs.config import make_config
+from roadenv.envs.observation import observation_names
 from roadenv.vehicle import core as vc
 from roadenv.vehicle.model import corner_matrix, state_space, stiffness_matrix
 from roadenv.vehicle.params import ModelOptions, VehicleParams
 
 P = VehicleParams()
+FULL = make_config(obs_mode="full")
+FULL_NAMES = observation_names(FULL)
 
 
 def test_force_input_sign_matches_the_cores_damper() -> None:
@@ -65,24 +68,26 @@ def test_gain_solves_the_riccati_equation(comfort_gain: float, control_weight: f
 
 
 def full_obs(x: np.ndarray, z_r: np.ndarray) -> np.ndarray:
-    obs = np.zeros((x.shape[0], 28), dtype=np.float64)
-    obs[:, ec.FULL_STATE : ec.FULL_STATE + 14] = x
-    obs[:, ec.FULL_ROAD : ec.FULL_ROAD + 4] = z_r
+    """Full observations (n, 28) with states ``x`` and road ``z_r``, placed by channel name."""
+    obs = np.zeros((x.shape[0], len(FULL_NAMES)), dtype=np.float64)
+    obs[:, FULL_NAMES.index("heave") : FULL_NAMES.index("heave") + 14] = x
+    obs[:, FULL_NAMES.index("road_FL") : FULL_NAMES.index("road_FL") + 4] = z_r
     return obs
 
 
 def test_static_equilibrium_on_any_road_is_the_zero_relative_state() -> None:
-    law = ClippedLQR()
+    law = ClippedLQR(FULL)
     rng = np.random.default_rng(1)
     z_r = rng.normal(0, 0.02, size=(6, 4))
     q = z_r @ law.design.static_gain.T
     x = np.hstack([q, np.zeros((6, 7))])
-    np.testing.assert_allclose(law.relative_state(full_obs(x, z_r)), 0.0, atol=1e-15)
-    np.testing.assert_allclose(law.desired_force(full_obs(x, z_r)), 0.0, atol=1e-9)
+    read = full_obs(x, z_r)[:, : 14 + 4]  # the channels the law reads, in its order
+    np.testing.assert_allclose(law.relative_state(read), 0.0, atol=1e-15)
+    np.testing.assert_allclose(law.desired_force(read), 0.0, atol=1e-9)
 
 
 def test_clipped_optimal_decisions() -> None:
-    law = ClippedLQR()
+    law = ClippedLQR(FULL)
     k, g, t = law.design.K, law.design.static_gain, corner_matrix(P)
     rng = np.random.default_rng(2)
     n = 4000
@@ -92,7 +97,7 @@ def test_clipped_optimal_decisions() -> None:
     rel[:, :7] -= z_r @ g.T
     f_star = -rel @ k.T  # desired body force, + up
     v_r = x[:, 7:10] @ t.T - x[:, 10:14]
-    c = law.damping(full_obs(x, z_r))
+    c = law.damper_coefficients(full_obs(x, z_r))
     not_dissipative = f_star * v_r >= 0.0
     assert not_dissipative.sum() > 100 and (~not_dissipative).sum() > 100
     # Not dissipative: the softest damper.
@@ -107,10 +112,20 @@ def test_clipped_optimal_decisions() -> None:
 
 
 def test_lqr_needs_the_full_observation() -> None:
-    law = make_agent("lqr")
-    assert law.env_options == {"obs_mode": "full"}
-    with pytest.raises(ValueError, match="obs_dim >= 18"):
+    law = make_agent("lqr", FULL)
+    assert law.env_options["obs_mode"] == "full"
+    with pytest.raises(ValueError, match="bound to an observation of 28 channels"):
         law.predict(np.zeros(10, dtype=np.float32))
+    with pytest.raises(ValueError, match=r"no channel\(s\) heave, pitch.*obs_mode='full'"):
+        make_agent("lqr", make_config())
+
+
+def test_lqr_follows_the_bound_envs_reward_and_car() -> None:
+    heavy = make_config(obs_mode="full", reward={"tyre": 0.9}, vehicle={"sprung_mass": 2400.0})
+    law = ClippedLQR(heavy)
+    ref = design_lqr(heavy.vehicle, heavy.reward, travel_limit=heavy.travel_limit)
+    np.testing.assert_allclose(law.design.K, ref.K)
+    assert not np.allclose(law.design.K, ClippedLQR(FULL).design.K)
 
 
 def test_design_arguments_are_checked() -> None:

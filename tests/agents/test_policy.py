@@ -11,6 +11,9 @@ import pytest
 
 from agents import load_policy
 from agents.policy import check_policy_path
+from roadenv.envs.config import make_config
+from roadenv.envs.observation import observation_names
+from roadenv.rundir import RunDirError
 
 pytest.importorskip("stable_baselines3")
 
@@ -37,7 +40,9 @@ def _make_run(root: Path, algo: str = "ppo", normalize: bool = True) -> Path:
     else:
         model = SAC("MlpPolicy", venv, buffer_size=100, learning_starts=0, seed=0, device="cpu")
     model.save(str(run / "model.zip"))
-    (run / "config.json").write_text(json.dumps({"algo": algo, "env_kwargs": env_kwargs}))
+    hyper = {"normalize": {"norm_obs": normalize}}
+    doc = {"algo": algo, "env_kwargs": env_kwargs, "hyperparameters": hyper}
+    (run / "config.json").write_text(json.dumps(doc))
     return run
 
 
@@ -51,7 +56,9 @@ def test_load_run_directory_and_zip(ppo_run: Path) -> None:
 
     pol = load_policy(ppo_run)
     assert pol.name == "ppo_run"
-    assert pol.env_options == {"episode_seconds": 0.5}
+    assert pol.train_env_kwargs == {"episode_seconds": 0.5}
+    assert pol.env_options["obs_mode"] == "sensors" and pol.env_options["preview_points"] == 0
+    assert pol.observation_names == observation_names(make_config())
     assert pol.vecnormalize is not None
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(5, 22)).astype(np.float32) * 3.0
@@ -120,7 +127,7 @@ def test_bad_paths_are_clear_errors(tmp_path: Path, ppo_run: Path) -> None:
         load_policy(bad)
     # No or malformed config.
     (bad / "config.json").unlink()
-    with pytest.raises(FileNotFoundError, match="no config.json"):
+    with pytest.raises(RunDirError, match="config.json does not exist"):
         check_policy_path(bad)
     (bad / "config.json").write_text('{"algo": "dqn"}')
     with pytest.raises(ValueError, match="'algo' must be one of ppo, sac"):
@@ -130,3 +137,45 @@ def test_bad_paths_are_clear_errors(tmp_path: Path, ppo_run: Path) -> None:
         check_policy_path(bad)
     with pytest.raises(ValueError, match=r"\.zip"):
         load_policy(ppo_run / "config.json")
+
+
+def test_missing_normalisation_statistics_are_refused(tmp_path: Path) -> None:
+    run = _make_run(tmp_path, normalize=True)
+    (run / "vecnormalize.pkl").unlink()
+    with pytest.raises(RunDirError, match=r"normalised observations.*vecnormalize.pkl is missing"):
+        load_policy(run)
+    with pytest.raises(RunDirError, match="vecnormalize.pkl is missing"):
+        check_policy_path(run)
+
+
+def test_policy_refuses_another_layout(ppo_run: Path) -> None:
+    pol = load_policy(ppo_run)
+    with pytest.raises(ValueError, match="trained on an observation of 22 channels"):
+        pol.predict(np.zeros((2, 28), dtype=np.float32))
+    # sensors + 3 preview points and full are both 28 wide: the names tell them apart.
+    with pytest.raises(ValueError, match="trained on a 22-channel observation"):
+        pol.bind(make_config(obs_mode="full"))
+    assert pol.bind(make_config(episode_seconds=2.0)) is pol
+    from roadenv.evaluation import evaluate
+
+    class Relabelled:
+        """The policy with a layout option that adds a preview: the harness must refuse it."""
+
+        name = "relabelled"
+        env_options = {**pol.env_options, "preview_points": 3}
+        observation_names = pol.observation_names
+
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            return pol.predict(obs, state, episode_start, deterministic)
+
+    with pytest.raises(ValueError, match="agent 'relabelled': bound to a 22-channel"):
+        evaluate({"relabelled": Relabelled()}, episodes=2, progress=False)
+
+
+def test_config_with_a_model_of_another_width_is_refused(tmp_path: Path) -> None:
+    run = _make_run(tmp_path, normalize=False)
+    doc = json.loads((run / "config.json").read_text())
+    doc["env_kwargs"]["obs_mode"] = "full"
+    (run / "config.json").write_text(json.dumps(doc))
+    with pytest.raises(RunDirError, match=r"observes shape \(22,\).*28 channels"):
+        load_policy(run)

@@ -77,9 +77,7 @@ def test_gymnasium_env_checker_no_warnings() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(RoadRideEnv(), skip_render_check=True)
-        check_env(
-            RoadRideEnv(obs_mode="full", preview_points=4, sensor_noise=0.1), skip_render_check=True
-        )
+        check_env(RoadRideEnv(obs_mode="full", preview_points=4), skip_render_check=True)
 
 
 def test_sb3_env_checker_no_warnings() -> None:

@@ -10,12 +10,17 @@ import pytest
 
 from agents import make_agent
 from roadenv.comfort import vdv_of_weighted
+from roadenv.envs.config import make_config
 from roadenv.envs.ride_env import RoadRideEnv
 from roadenv.evaluation import (
     METRICS,
     evaluate,
     parse_conditions,
     rollout,
+    save,
+    to_csv,
+    to_json,
+    to_markdown,
 )
 from roadenv.evaluation.rollout import env_for
 from roadenv.evaluation.seeds import check_evaluation_seeds, check_tuning_seeds
@@ -38,9 +43,9 @@ def result_two_conditions():
 def _agents() -> dict:
     # Skyhook at a textbook comfort gain (the tuned one trades comfort for tyre load).
     return {
-        "skyhook": make_agent("skyhook", c_sky=2500.0),
-        "lqr": make_agent("lqr"),
-        "soft": make_agent("soft"),
+        "skyhook": make_agent("skyhook", make_config(), c_sky=2500.0),
+        "lqr": make_agent("lqr", make_config(obs_mode="full")),
+        "soft": make_agent("soft", make_config()),
     }
 
 
@@ -88,9 +93,9 @@ def _single_env_metrics(agent, seed: int, **options) -> dict[str, float]:
 def test_rollout_equals_single_env_episodes_including_early_termination() -> None:
     # Soft dampers on a class-E road at 40 km/h terminate some episodes early: the batched rollout
     # must count each env's first episode only, exactly as a single env sees it.
-    agent = make_agent("soft")
     options = {"road_class": "E", "speed_kmh": 40.0, "episode_seconds": 3.0}
     env = env_for(8, options)
+    agent = make_agent("soft", env)
     r = rollout(agent, env, seed=40)
     assert r.metrics["terminated"].any(), "the case must include a terminated episode"
     assert not r.metrics["terminated"].all()
@@ -126,7 +131,7 @@ def test_same_seed_same_numbers_and_common_roads(result_two_conditions) -> None:
         env_options=SHORT,
         progress=False,
     )
-    assert again.to_json() == result_two_conditions.to_json()
+    assert to_json(again) == to_json(result_two_conditions)
     for cond in again.conditions:
         assert cond.roads_match  # lqr reads the full observation: same roads
     other = evaluate({}, episodes=8, seed=100, env_options=SHORT, progress=False)
@@ -136,7 +141,7 @@ def test_same_seed_same_numbers_and_common_roads(result_two_conditions) -> None:
 
 
 def test_json_layout(result_two_conditions) -> None:
-    doc = json.loads(result_two_conditions.to_json())
+    doc = json.loads(to_json(result_two_conditions))
     assert [c["road_class"] for c in doc["conditions"]] == ["C", "D"]
     assert [c["speed_kmh"] for c in doc["conditions"]] == [70.0, 50.0]
     for cond in doc["conditions"]:
@@ -155,7 +160,7 @@ def test_json_layout(result_two_conditions) -> None:
                 assert 0.0 <= ref["p_value"] <= 1.0
     assert set(doc["summary"]["skyhook"]) == {"C 70 km/h", "D 50 km/h"}
     assert doc["seeds"] == [0, 7]
-    assert doc["agents"]["lqr"]["env_options"] == {"obs_mode": "full"}
+    assert doc["agents"]["lqr"]["env_options"]["obs_mode"] == "full"
 
 
 def test_vs_passive_and_ci_definitions(result_two_conditions) -> None:
@@ -173,18 +178,18 @@ def test_vs_passive_and_ci_definitions(result_two_conditions) -> None:
 
 
 def test_markdown_and_csv(result_two_conditions) -> None:
-    md = result_two_conditions.to_markdown()
+    md = to_markdown(result_two_conditions)
     assert "### Road class C, 70 km/h" in md and "### Road class D, 50 km/h" in md
     assert "### Summary" in md
     assert md.count("| skyhook |") == 3
-    csv_text = result_two_conditions.to_csv()
+    csv_text = to_csv(result_two_conditions)
     lines = csv_text.strip().splitlines()
     assert lines[0].startswith("road_class,speed_kmh,agent,metric")
     assert len(lines) == 1 + 2 * 4 * len(METRICS)
 
 
 def test_save_writes_every_file(tmp_path, result_two_conditions) -> None:
-    written = result_two_conditions.save(tmp_path / "out")
+    written = save(result_two_conditions, tmp_path / "out")
     names = sorted(p.name for p in written)
     assert names == sorted(
         [
@@ -231,25 +236,34 @@ def test_parse_conditions() -> None:
             parse_conditions(bad)
 
 
-def test_default_passive_commands_the_evaluated_cars_damper_range() -> None:
-    from roadenv.vehicle.params import VehicleParams
-
+def test_every_law_commands_the_evaluated_cars_damper_range() -> None:
+    # The harness re-binds each law to the env it drives, so a law bound to the default
+    # car follows the evaluated car's damper range (300..4000 here), as the passive
+    # reference the harness adds does.
     car = {"vehicle": {"c_max": 4000.0}, "episode_seconds": 1.0}
     auto = evaluate({}, episodes=2, env_options=car, progress=False, psd=False)
-    right = make_agent("passive", params=VehicleParams(c_max=4000.0))
-    wrong = make_agent("passive")  # mapped on the default 300..5000 range
+    own = make_agent("hard", make_config(**car))
+    default = make_agent("hard", make_config())  # bound to the default 300..5000 car
     ref = evaluate(
-        {"passive": right, "wrong": wrong}, episodes=2, env_options=car, progress=False, psd=False
+        {"passive": make_agent("passive", make_config(**car)), "own": own, "default": default},
+        episodes=2,
+        env_options=car,
+        progress=False,
+        psd=False,
     )
-    a = auto.conditions[0].per_episode["passive"]["body_acc_weighted_rms"]
-    b = ref.conditions[0].per_episode["passive"]["body_acc_weighted_rms"]
-    c = ref.conditions[0].per_episode["wrong"]["body_acc_weighted_rms"]
-    np.testing.assert_array_equal(a, b)
-    assert np.all(np.abs(c - b) > 1e-6)
+    per = ref.conditions[0].per_episode
+    np.testing.assert_array_equal(
+        auto.conditions[0].per_episode["passive"]["body_acc_weighted_rms"],
+        per["passive"]["body_acc_weighted_rms"],
+    )
+    np.testing.assert_array_equal(per["own"]["mean_reward"], per["default"]["mean_reward"])
+    env = env_for(2, car)
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_allclose(default.bind(env).predict(obs)[0], 1.0)  # c_max of this car
 
 
 def test_tradeoff_figure_puts_each_agent_at_its_changes(result_two_conditions) -> None:
-    from roadenv.plots.eval_plots import plot_comfort_vs_tyre
+    from roadenv.evaluation.figures import plot_comfort_vs_tyre
 
     res = result_two_conditions
     fig = plot_comfort_vs_tyre(res)

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from agents import load_policy
+from roadenv.envs.config import make_config
 from roadenv.evaluation import evaluate
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
@@ -42,7 +43,7 @@ def test_shipped_policy_meets_the_issue_targets(name: str) -> None:
     from roadenv.training.evaluation import target_check
 
     res = evaluate(
-        {name: load_policy(MODELS / name), "lqr": make_agent("lqr")},
+        {name: load_policy(MODELS / name), "lqr": make_agent("lqr", make_config(obs_mode="full"))},
         episodes=50, seed=0, progress=False, psd=False,
     )  # fmt: skip
     assert res.conditions[0].roads_match

@@ -7,20 +7,23 @@ import math
 
 import pytest
 
-from agents.tune import tune, tune_agent
+from roadenv.evaluation.tune import tune, tune_agent
 
 
 def test_search_finds_the_optimum_of_a_known_objective() -> None:
     # A smooth objective with its maximum at c_sky = 3300 (between grid points): the grid
     # lands on 3000, the coordinate refinement moves towards 3300.
-    def objective(agent) -> float:
-        return -((math.log(agent.c_sky) - math.log(3300.0)) ** 2)
+    def objective(name: str, gains: dict) -> float:
+        assert name == "skyhook"
+        return -((math.log(gains["c_sky"]) - math.log(3300.0)) ** 2)
 
     res = tune_agent("skyhook", objective, refine_rounds=6)
     assert res["gains"]["c_sky"] == pytest.approx(3300.0, rel=0.03)
     assert res["candidates"] > 10
     # Additive refinement of alpha in [0, 1] stays in bounds.
-    res = tune_agent("hybrid", lambda a: -abs(a.alpha - 1.3) - abs(math.log(a.gain / 2000.0)))
+    res = tune_agent(
+        "hybrid", lambda _, g: -abs(g["alpha"] - 1.3) - abs(math.log(g["gain"] / 2000.0))
+    )
     assert res["gains"]["alpha"] == 1.0
 
 

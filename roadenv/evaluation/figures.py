@@ -1,24 +1,20 @@
 """Figures of an evaluation: metrics against passive, the body-acceleration PSD, and
 the comfort / tyre-load trade-off.
 
-Built on ``matplotlib.figure.Figure`` (Agg, no pyplot global state); the caller
-writes them (``roadenv.evaluation.report.save`` does so atomically).
+Built on ``matplotlib.figure.Figure`` (no pyplot and no backend set: saving a Figure
+renders with Agg); the caller writes them (``roadenv.evaluation.report.save`` does so
+atomically).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
 
 import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-if TYPE_CHECKING:
-    from roadenv.evaluation.harness import EvaluationResult
+from roadenv.evaluation.results import EvaluationResult
 
 #: Metrics of the bar chart: name -> axis label.
 BAR_METRICS: dict[str, str] = {

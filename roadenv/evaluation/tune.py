@@ -16,7 +16,7 @@ Search, per law:
    objective; the step shrinks (sqrt) when no move helps, for ``refine_rounds``
    rounds.
 
-Run ``roadenv tune`` (or ``python -m agents.tune``); it writes
+Run ``roadenv tune`` (or ``python -m roadenv.evaluation.tune``); it writes
 ``agents/tuned_gains.json``, which :func:`agents.make_agent` loads by default.
 """
 
@@ -31,8 +31,15 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from agents.registry import GAIN_NAMES, TUNED_GAINS_PATH, check_agent_name, make_agent
+from agents.registry import (
+    GAIN_NAMES,
+    TUNED_GAINS_PATH,
+    check_agent_name,
+    default_env_options,
+    make_agent,
+)
 from roadenv._io import atomic_write_text
+from roadenv.envs.config import make_config
 from roadenv.evaluation.rollout import env_for, rollout
 from roadenv.evaluation.seeds import DEFAULT_TUNING_SEEDS, check_tuning_seeds
 
@@ -75,7 +82,7 @@ def _key(gains: dict[str, Any]) -> tuple[Any, ...]:
 
 def tune_agent(
     name: str,
-    objective: Callable[[Any], float],
+    objective: Callable[[str, dict[str, Any]], float],
     space: dict[str, list[Any]] | None = None,
     refine_rounds: int = 4,
     step: float = 1.5,
@@ -84,7 +91,7 @@ def tune_agent(
 
     Args:
         name: a law of :data:`SEARCH_SPACE`.
-        objective: agent -> score to maximise (mean reward per step).
+        objective: (law name, gains) -> score to maximise (mean reward per step).
         space: the grid (default ``SEARCH_SPACE[name]``).
         refine_rounds: step reductions in the coordinate refinement (0: grid only).
         step: initial multiplicative step of the refinement (additive 0.1 for alpha in [0, 1]).
@@ -96,7 +103,7 @@ def tune_agent(
     def score(gains: dict[str, Any]) -> float:
         k = _key(gains)
         if k not in cache:
-            cache[k] = float(objective(make_agent(name, tuned=False, **gains)))
+            cache[k] = float(objective(name, gains))
             trace.append({"gains": dict(gains), "mean_reward": cache[k]})
         return cache[k]
 
@@ -129,24 +136,28 @@ def tune_agent(
 
 def make_objective(
     episodes: int, seed: int, road_class: str, speed_kmh: float, episode_seconds: float
-) -> Callable[[Any], float]:
-    """Mean reward per step of an agent over the tuning roads (env reused, same roads)."""
+) -> Callable[[str, dict[str, Any]], float]:
+    """Mean reward per step of law ``name`` with ``gains`` over the tuning roads.
+
+    Each law drives a vector env with the options its observation needs (one env per
+    set of options, reused, so every candidate drives the same roads), and is bound to
+    that env's layout.
+    """
     check_tuning_seeds(seed, episodes)
+    condition = {
+        "road_class": road_class,
+        "speed_kmh": speed_kmh,
+        "episode_seconds": episode_seconds,
+    }
     envs: dict[str, Any] = {}
 
-    def objective(agent: Any) -> float:
-        mode = agent.env_options.get("obs_mode", "sensors")
-        if mode not in envs:
-            envs[mode] = env_for(
-                episodes,
-                {
-                    "road_class": road_class,
-                    "speed_kmh": speed_kmh,
-                    "episode_seconds": episode_seconds,
-                    "obs_mode": mode,
-                },
-            )
-        return float(rollout(agent, envs[mode], seed, record=False).metrics["mean_reward"].mean())
+    def objective(name: str, gains: dict[str, Any]) -> float:
+        opts = {**condition, **default_env_options(name)}
+        key = repr(sorted(opts.items()))
+        if key not in envs:
+            envs[key] = env_for(episodes, opts)
+        agent = make_agent(name, envs[key], tuned=False, **gains)
+        return float(rollout(agent, envs[key], seed, record=False).metrics["mean_reward"].mean())
 
     return objective
 
@@ -170,9 +181,9 @@ def tune(
             )
     objective = make_objective(episodes, seed, road_class, speed_kmh, episode_seconds)
     t0 = time.perf_counter()
-    passive = objective(make_agent("passive"))
+    passive = objective("passive", {})
     doc: dict[str, Any] = {
-        "description": "Gains of the classical laws tuned by agents/tune.py (roadenv tune)",
+        "description": "Gains of the classical laws tuned by roadenv/evaluation/tune.py (roadenv tune)",
         "objective": "mean RoadRide-v0 reward per step (default RewardWeights), to maximise",
         "condition": {
             "road_class": road_class,
@@ -181,7 +192,7 @@ def tune(
         },
         "seeds": [seed, seed + episodes - 1],
         "episodes": episodes,
-        "method": "full grid of agents.tune.SEARCH_SPACE, then coordinate refinement "
+        "method": "full grid of roadenv.evaluation.tune.SEARCH_SPACE, then coordinate refinement "
         f"({refine_rounds} step reductions) from the best grid point",
         "search_space": SEARCH_SPACE,
         "passive_mean_reward": passive,
@@ -189,7 +200,7 @@ def tune(
         "scores": {},
     }
     for a in names:
-        default = objective(make_agent(a, tuned=False))
+        default = objective(a, {})
         res = tune_agent(a, objective, refine_rounds=refine_rounds)
         doc["gains"][a] = res["gains"]
         doc["scores"][a] = {
@@ -229,7 +240,7 @@ def write_gains(doc: dict[str, Any], path: str | Path = TUNED_GAINS_PATH) -> Pat
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``roadenv tune`` / ``python -m agents.tune``."""
+    """The options of ``roadenv tune`` / ``python -m roadenv.evaluation.tune``."""
     p.add_argument(
         "--agents",
         default=",".join(SEARCH_SPACE),
@@ -270,8 +281,6 @@ def run(args: argparse.Namespace) -> int:
     check_tuning_seeds(args.seed, args.episodes)
     if args.refine_rounds < 0:
         raise ValueError(f"--refine-rounds must be >= 0, got {args.refine_rounds}")
-    from roadenv.envs.config import make_config
-
     make_config(
         road_class=args.road_class, speed_kmh=args.speed_kmh, episode_seconds=args.episode_seconds
     )
@@ -294,13 +303,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m agents.tune", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        prog="python -m roadenv.evaluation.tune", description=__doc__.splitlines()[0]
+    )
     add_arguments(p)
     args = p.parse_args(argv)
     try:
         return run(args)
     except (ValueError, FileNotFoundError) as exc:
-        print(f"agents.tune: error: {exc}", file=sys.stderr)
+        print(f"roadenv.evaluation.tune: error: {exc}", file=sys.stderr)
         return 2
 
 

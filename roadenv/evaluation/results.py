@@ -1,0 +1,71 @@
+"""The result of an evaluation: per condition, per agent, per episode, with statistics.
+
+Plain data: :mod:`roadenv.evaluation.harness` fills it, :mod:`roadenv.evaluation.report`
+writes it out (tables, CSV, JSON, figures).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from roadenv.evaluation.stats import MetricStats
+
+#: Name of the reference agent (nominal passive dampers).
+REFERENCE = "passive"
+
+
+@dataclass
+class ConditionResult:
+    """All agents on one (road class, speed) condition.
+
+    Attributes:
+        road_class, speed_kmh: the condition.
+        per_episode: agent -> metric -> (episodes,) values, episode i on road seed + i.
+        stats: agent -> metric -> :class:`MetricStats` against passive.
+        psd: agent -> (f [Hz], PSD of the heave acceleration [(m/s^2)^2/Hz]).
+        roads_match: every agent drove the same roads.
+    """
+
+    road_class: str
+    speed_kmh: float
+    per_episode: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    stats: dict[str, dict[str, MetricStats]] = field(default_factory=dict)
+    psd: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    roads_match: bool = True
+
+    @property
+    def label(self) -> str:
+        return f"{self.road_class} {self.speed_kmh:g} km/h"
+
+
+@dataclass
+class EvaluationResult:
+    """The result of :func:`~roadenv.evaluation.evaluate`; :mod:`roadenv.evaluation.report` writes it.
+
+    Attributes:
+        conditions: one :class:`ConditionResult` per condition, in the order given.
+        agents: agent names, the reference (passive) first.
+        episodes: episodes per agent and condition.
+        seed: road seed of episode 0 (episode i: seed + i).
+        env_options: env options shared by every agent.
+        agent_info: agent -> {"class", "gains", "env_options"} for the record.
+        reference: the reference agent's name.
+    """
+
+    conditions: list[ConditionResult]
+    agents: list[str]
+    episodes: int
+    seed: int
+    env_options: dict[str, Any]
+    agent_info: dict[str, dict[str, Any]]
+    reference: str = REFERENCE
+
+    def condition(self, road_class: str, speed_kmh: float) -> ConditionResult:
+        """The result of one condition (KeyError if it was not evaluated)."""
+        for c in self.conditions:
+            if c.road_class == road_class and c.speed_kmh == float(speed_kmh):
+                return c
+        raise KeyError(f"condition {road_class} {speed_kmh:g} km/h was not evaluated")
