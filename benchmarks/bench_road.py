@@ -24,13 +24,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from roadenv.road.generate import (
-    FourWheelRoad,
-    generate_road,
-    harmonic_lr_tracks,
-    prepare_lr_synthesis,
-)
+from roadenv.road.generate import generate_road
+from roadenv.road.harmonic import harmonic_lr_tracks
 from roadenv.road.iso8608 import RoadSpectrum
+from roadenv.road.profile import FourWheelRoad
+from roadenv.road.synthesis import prepare_lr_synthesis
 
 N = 2**20
 DX = 0.05

@@ -6,9 +6,10 @@ import argparse
 
 from roadenv.road.coherence import TRACK_DEFAULT
 from roadenv.road.estimate import rms_height
-from roadenv.road.generate import WHEELBASE_DEFAULT, WHEELS, generate_profile
+from roadenv.road.generate import generate_profile
 from roadenv.road.io import check_road_path, save_profile
 from roadenv.road.iso8608 import ISO_CLASSES
+from roadenv.road.profile import WHEELBASE_DEFAULT, WHEELS
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

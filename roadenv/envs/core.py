@@ -27,8 +27,8 @@ import numpy as np
 from roadenv.comfort.iso2631 import weighting_sos
 from roadenv.comfort.streaming import sos_filter_sample
 from roadenv.envs.config import RideConfig
-from roadenv.road.generate import prepare_lr_synthesis
 from roadenv.road.iso8608 import RoadSpectrum
+from roadenv.road.synthesis import prepare_lr_synthesis
 from roadenv.vehicle import core as vc
 from roadenv.vehicle.model import stiffness_matrix
 

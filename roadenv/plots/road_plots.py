@@ -23,8 +23,9 @@ from roadenv._io import atomic_path  # noqa: E402
 from roadenv._validation import check_choice, check_positive  # noqa: E402
 from roadenv.road.coherence import TRACK_DEFAULT, ammon_coherence  # noqa: E402
 from roadenv.road.estimate import coherence_estimate, temporal_psd_welch  # noqa: E402
-from roadenv.road.generate import WHEELS, FourWheelProfile, generate_profile  # noqa: E402
+from roadenv.road.generate import generate_profile  # noqa: E402
 from roadenv.road.iso8608 import ISO_CLASSES, RoadSpectrum  # noqa: E402
+from roadenv.road.profile import WHEELS, FourWheelProfile  # noqa: E402
 
 COLOURS = {"FL": "tab:blue", "FR": "tab:red", "RL": "tab:cyan", "RR": "tab:orange"}
 

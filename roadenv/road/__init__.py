@@ -4,25 +4,27 @@ Public API (see ``docs/road.md``):
 
 - :mod:`roadenv.road.iso8608`: :class:`RoadSpectrum`, the ISO class table.
 - :mod:`roadenv.road.coherence`: Ammon's left/right coherence, :func:`resolve_coherence`.
-- :mod:`roadenv.road.generate`: :func:`generate_road`, :func:`generate_profile`,
-  :func:`generate_lr_tracks_batch`, :class:`FourWheelRoad`, :class:`FourWheelProfile`.
+- :mod:`roadenv.road.synthesis`: the inverse-FFT left/right tracks (eqs. 3-6, 13-20),
+  :func:`prepare_lr_synthesis`, :class:`LRSynthesis`, :func:`generate_lr_tracks_batch`.
+- :mod:`roadenv.road.harmonic`: harmonic superposition, the reference the IFFT is
+  checked against (:func:`harmonic_lr_tracks`).
+- :mod:`roadenv.road.profile`: the containers :class:`FourWheelRoad` (tracks in space)
+  and :class:`FourWheelProfile` (wheel inputs in time), the wheel order :data:`WHEELS`.
+- :mod:`roadenv.road.generate`: :func:`generate_road`, :func:`generate_profile`.
 """
 
 from roadenv.road.coherence import AMMON_PARAMETERS, ammon_coherence, resolve_coherence
-from roadenv.road.generate import (
-    WHEELS,
-    FourWheelProfile,
-    FourWheelRoad,
+from roadenv.road.generate import generate_profile, generate_road
+from roadenv.road.harmonic import harmonic_lr_tracks
+from roadenv.road.iso8608 import ISO_CLASS_GD_N0, ISO_CLASSES, RoadSpectrum
+from roadenv.road.profile import WHEELS, FourWheelProfile, FourWheelRoad
+from roadenv.road.synthesis import (
     LRSynthesis,
     generate_lr_tracks,
     generate_lr_tracks_batch,
-    generate_profile,
-    generate_road,
     generate_track,
-    harmonic_lr_tracks,
     prepare_lr_synthesis,
 )
-from roadenv.road.iso8608 import ISO_CLASS_GD_N0, ISO_CLASSES, RoadSpectrum
 
 __all__ = [
     "AMMON_PARAMETERS",

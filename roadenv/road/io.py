@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from roadenv._io import atomic_path
 from roadenv._validation import check_nonnegative, check_positive
-from roadenv.road.generate import WHEELBASE_DEFAULT, WHEELS, FourWheelProfile, FourWheelRoad
+from roadenv.road.profile import WHEELBASE_DEFAULT, WHEELS, FourWheelProfile, FourWheelRoad
 
 #: Columns of a four-wheel profile file.
 PROFILE_COLUMNS: tuple[str, ...] = ("t", "x", *WHEELS)

@@ -1,6 +1,6 @@
 """Drive the 7-DOF car over a four-wheel road profile and compute its ride metrics.
 
-:func:`simulate` takes a :class:`roadenv.road.generate.FourWheelProfile` (time t [s],
+:func:`simulate` takes a :class:`roadenv.road.profile.FourWheelProfile` (time t [s],
 heights (4, N) [m] under FL, FR, RL, RR) and fixed damper coefficients, and integrates
 the seed paper's eqs. (21)-(23) with the numba core (:mod:`roadenv.vehicle.core`,
 the only implementation of the equations): one classical RK4 step per sample
@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from roadenv._validation import check_finite_array, check_nonnegative, check_positive
 from roadenv.comfort import vdv_of_weighted, weighted_acceleration
+from roadenv.road.profile import FourWheelProfile, TimeSeries
 from roadenv.vehicle import core, model
 from roadenv.vehicle.params import CORNERS, ModelOptions, VehicleParams
 
@@ -38,7 +39,7 @@ STARTS: tuple[str, ...] = ("equilibrium", "zero")
 
 
 @dataclass(frozen=True, eq=False)
-class Response:
+class Response(TimeSeries):
     """The car's response to a road, one column per road sample (N samples).
 
     Attributes:
@@ -88,21 +89,6 @@ class Response:
     def tyre_force(self) -> NDArray[np.float64]:
         """Alias of :attr:`tire_force` in the project's spelling (model.OUTPUTS)."""
         return self.tire_force
-
-    @property
-    def n_samples(self) -> int:
-        """Number of samples N."""
-        return int(self.t.size)
-
-    @property
-    def fs(self) -> float:
-        """Mean sampling frequency [Hz]."""
-        return float((self.t.size - 1) / (self.t[-1] - self.t[0]))
-
-    @property
-    def duration(self) -> float:
-        """t[-1] - t[0] [s]."""
-        return float(self.t[-1] - self.t[0])
 
     def window(self, skip: float = 0.0) -> Response:
         """The response from ``t[0] + skip`` seconds on (to drop an initial transient)."""
@@ -212,7 +198,7 @@ def simulate(
     """Drive the car over ``profile`` with fixed damper coefficients ``damping``.
 
     Args:
-        profile: a :class:`roadenv.road.generate.FourWheelProfile` (or any object with
+        profile: a :class:`roadenv.road.profile.FourWheelProfile` (or any object with
             ``t`` (N,) [s], strictly increasing, and ``heights`` (4, N) [m], finite).
         damping: one value or four values FL, FR, RL, RR [N s/m], finite and >= 0
             (the paper's passive car: ``VehicleParams().passive_damping``).
@@ -375,14 +361,12 @@ def sine_profile(
     duration: float = 10.0,
     fs: float = 1000.0,
     speed: float = 70.0 / 3.6,
-) -> Any:
+) -> FourWheelProfile:
     """A :class:`FourWheelProfile` of heights ``amplitude * pattern_i * cos(2 pi f t)`` [m].
 
     ``pattern`` (4,) weights the wheels FL, FR, RL, RR: (1, 1, 1, 1) heave, (1, -1, 1, -1)
     roll, (1, 1, -1, -1) pitch. x = speed * t [m] (metadata only).
     """
-    from roadenv.road.generate import FourWheelProfile
-
     f = check_positive("freq", freq)
     pat = check_finite_array("pattern", pattern)
     if pat.shape != (4,):

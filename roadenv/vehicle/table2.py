@@ -44,8 +44,9 @@ from roadenv._validation import (
     check_positive_int,
 )
 from roadenv.comfort import weighting_response
-from roadenv.road.generate import FourWheelProfile, generate_profile
+from roadenv.road.generate import generate_profile
 from roadenv.road.iso8608 import ISO_CLASSES
+from roadenv.road.profile import FourWheelProfile
 from roadenv.vehicle import model
 from roadenv.vehicle.params import ModelOptions, VehicleParams
 from roadenv.vehicle.simulate import ride_metrics, simulate

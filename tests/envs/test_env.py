@@ -396,7 +396,7 @@ def test_import_does_not_compile_kernels() -> None:
 
 # --- the env drives the same physics and road as the vehicle and road modules ---------------------
 def test_env_road_under_wheels_matches_four_wheel_road() -> None:
-    from roadenv.road.generate import FourWheelRoad
+    from roadenv.road.profile import FourWheelRoad
 
     env = RoadRideEnv(speed_kmh=63.0)
     env.reset(seed=2)

@@ -5,19 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from roadenv.road.generate import (
-    FourWheelProfile,
-    FourWheelRoad,
+from roadenv.road.generate import generate_profile, generate_road
+from roadenv.road.iso8608 import RoadSpectrum
+from roadenv.road.profile import FourWheelProfile, FourWheelRoad
+from roadenv.road.synthesis import (
     band_amplitudes,
     generate_lr_tracks,
     generate_lr_tracks_batch,
-    generate_profile,
-    generate_road,
     generate_track,
     prepare_lr_synthesis,
     rfft_frequencies,
 )
-from roadenv.road.iso8608 import RoadSpectrum
 
 C = RoadSpectrum.from_class("C")
 

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roadenv.road.generate import FourWheelRoad, generate_profile
+from roadenv.road.generate import generate_profile
 from roadenv.road.io import load_four_wheel_road, load_road, save_profile
+from roadenv.road.profile import FourWheelRoad
 
 
 @pytest.fixture(scope="module")

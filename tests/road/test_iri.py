@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from roadenv.road.generate import generate_track
 from roadenv.road.iri import (
     golden_car_discrete,
     golden_car_matrices,
@@ -16,6 +15,7 @@ from roadenv.road.iri import (
     iri_from_class_estimate,
 )
 from roadenv.road.iso8608 import ISO_CLASS_GD_N0, RoadSpectrum
+from roadenv.road.synthesis import generate_track
 
 
 def _iri_reference_loop(y: np.ndarray, dx: float, v: float = 80 / 3.6) -> float:

@@ -23,13 +23,10 @@ from roadenv.road.estimate import (
     spatial_psd_welch,
     temporal_psd_welch,
 )
-from roadenv.road.generate import (
-    generate_lr_tracks,
-    generate_profile,
-    generate_road,
-    harmonic_lr_tracks,
-)
+from roadenv.road.generate import generate_profile, generate_road
+from roadenv.road.harmonic import harmonic_lr_tracks
 from roadenv.road.iso8608 import RoadSpectrum
+from roadenv.road.synthesis import generate_lr_tracks
 
 C = RoadSpectrum.from_class("C")
 DX = 0.05

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from roadenv.comfort import weighting_response
-from roadenv.road.generate import FourWheelProfile
+from roadenv.road.profile import FourWheelProfile
 from roadenv.vehicle import core, model
 from roadenv.vehicle.params import ModelOptions, VehicleParams
 from roadenv.vehicle.simulate import (
