@@ -37,6 +37,21 @@ def _signal(name: str, z: ArrayLike) -> NDArray[np.float64]:
     return arr
 
 
+def _signal_pair(
+    name_a: str, a: ArrayLike, name_b: str, b: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Two checked signals of the same shape (``name_b`` must match ``name_a``)."""
+    x, y = _signal(name_a, a), _signal(name_b, b)
+    if x.shape != y.shape:
+        raise ValueError(f"{name_b} must have the shape of {name_a} {x.shape}, got {y.shape}")
+    return x, y
+
+
+def _welch_options(seg: int) -> dict[str, object]:
+    """The module's Welch choices for segments of ``seg`` samples (see the docstring)."""
+    return {"window": "hann", "nperseg": seg, "noverlap": seg // 2, "detrend": "constant"}
+
+
 def _nperseg(nperseg: int | None, n: int) -> int:
     if nperseg is None:
         return default_nperseg(n)
@@ -63,9 +78,7 @@ def psd_welch(
     z = _signal("z", z)
     d = check_positive("spacing", spacing)
     seg = _nperseg(nperseg, z.size)
-    f, p = scipy.signal.welch(
-        z, fs=1.0 / d, window="hann", nperseg=seg, noverlap=seg // 2, detrend="constant"
-    )
+    f, p = scipy.signal.welch(z, fs=1.0 / d, **_welch_options(seg))
     return f, p
 
 
@@ -93,15 +106,10 @@ def coherence_estimate(
     is small (about 1 / sqrt(number of averages)), and downward where it changes
     quickly over one resolution cell.
     """
-    a = _signal("a", a)
-    b = _signal("b", b)
-    if a.shape != b.shape:
-        raise ValueError(f"b must have the shape of a {a.shape}, got {b.shape}")
+    a, b = _signal_pair("a", a, "b", b)
     d = check_positive("spacing", spacing)
     seg = _nperseg(nperseg, a.size)
-    f, msc = scipy.signal.coherence(
-        a, b, fs=1.0 / d, window="hann", nperseg=seg, noverlap=seg // 2, detrend="constant"
-    )
+    f, msc = scipy.signal.coherence(a, b, fs=1.0 / d, **_welch_options(seg))
     return f, np.sqrt(np.clip(msc, 0.0, 1.0))
 
 
@@ -114,10 +122,7 @@ def delay_estimate(
     1/fs [s]), refined by a parabola through the peak and its two neighbours
     (sub-sample). ``max_lag`` bounds the search to |d| <= max_lag.
     """
-    a = _signal("lead", lead)
-    b = _signal("lag", lag)
-    if a.shape != b.shape:
-        raise ValueError(f"lag must have the shape of lead {a.shape}, got {b.shape}")
+    a, b = _signal_pair("lead", lead, "lag", lag)
     d = check_positive("spacing", spacing)
     a = a - a.mean()
     b = b - b.mean()
