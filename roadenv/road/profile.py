@@ -72,6 +72,29 @@ class TimeSeries:
         return float(self.t[-1] - self.t[0])
 
 
+def check_wheel_inputs(
+    t: ArrayLike, heights: ArrayLike, *, prefix: str = ""
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``t`` [s] and ``heights`` [m] of four wheel inputs as float64 arrays, or ValueError.
+
+    ``t`` must be 1-D, of >= 2 samples, finite and strictly increasing; ``heights``
+    finite, of shape (4, len(t)) in the order FL, FR, RL, RR. The messages name the
+    parameters as ``prefix + "t"`` and ``prefix + "heights"``.
+    """
+    name_t, name_h = f"{prefix}t", f"{prefix}heights"
+    t_arr = check_finite_array(name_t, t)
+    h_arr = check_finite_array(name_h, heights)
+    if t_arr.ndim != 1 or t_arr.size < 2:
+        raise ValueError(f"{name_t} must be a 1-D array of >= 2 samples, got shape {t_arr.shape}")
+    if not np.all(np.diff(t_arr) > 0):
+        raise ValueError(f"{name_t} must be strictly increasing")
+    if h_arr.shape != (4, t_arr.size):
+        raise ValueError(
+            f"{name_h} must have shape (4, {t_arr.size}) (FL, FR, RL, RR), got {h_arr.shape}"
+        )
+    return t_arr, h_arr
+
+
 def _readonly(a: NDArray) -> NDArray:
     """A read-only float64 array: ``a`` itself if it already is one, else a frozen copy."""
     if isinstance(a, np.ndarray) and a.dtype == np.float64 and not a.flags.writeable:
@@ -127,21 +150,12 @@ class FourWheelProfile(TimeSeries):
     target_coherence: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        t = check_finite_array("t", self.t)
+        t, h = check_wheel_inputs(self.t, self.heights)
         x = check_finite_array("x", self.x)
-        h = check_finite_array("heights", self.heights)
-        if t.ndim != 1 or t.size < 2:
-            raise ValueError(f"t must be a 1-D array of >= 2 samples, got shape {t.shape}")
-        if not np.all(np.diff(t) > 0):
-            raise ValueError("t must be strictly increasing")
         if x.shape != t.shape:
             raise ValueError(f"x must have the shape of t {t.shape}, got {x.shape}")
         if not np.all(np.diff(x) > 0):
             raise ValueError("x must be strictly increasing (the car drives forward)")
-        if h.shape != (4, t.size):
-            raise ValueError(
-                f"heights must have shape (4, {t.size}) (FL, FR, RL, RR), got {h.shape}"
-            )
         tn, tp, tc = _check_targets(self.target_n, self.target_psd, self.target_coherence)
         for name, value in (("t", t), ("x", x), ("heights", h)):
             object.__setattr__(self, name, _readonly(value))

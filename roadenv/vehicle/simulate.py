@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from roadenv._validation import check_finite_array, check_nonnegative, check_positive
 from roadenv.comfort import vdv_of_weighted, weighted_acceleration
-from roadenv.road.profile import FourWheelProfile, TimeSeries
+from roadenv.road.profile import FourWheelProfile, TimeSeries, check_wheel_inputs
 from roadenv.vehicle import core, model
 from roadenv.vehicle.params import CORNERS, ModelOptions, VehicleParams
 
@@ -147,15 +147,7 @@ def _check_profile(profile: Any) -> tuple[NDArray[np.float64], NDArray[np.float6
                 f"profile must be a FourWheelProfile (with t and heights), got "
                 f"{type(profile).__name__}"
             )
-    t = check_finite_array("profile t", profile.t)
-    h = check_finite_array("profile heights", profile.heights)
-    if t.ndim != 1 or t.size < 2:
-        raise ValueError(f"profile t must be 1-D with >= 2 samples, got shape {t.shape}")
-    if not np.all(np.diff(t) > 0.0):
-        raise ValueError("profile t must be strictly increasing")
-    if h.shape != (4, t.size):
-        raise ValueError(f"profile heights must have shape (4, {t.size}), got {h.shape}")
-    return t, h
+    return check_wheel_inputs(profile.t, profile.heights, prefix="profile ")
 
 
 # ======================================================================================
