@@ -44,8 +44,8 @@ from roadenv.envs.observation import (
     SENSOR_CHANNELS,
     observation_channels,
 )
-from roadenv.road.generate import prepare_lr_synthesis
 from roadenv.road.iso8608 import RoadSpectrum
+from roadenv.road.synthesis import prepare_lr_synthesis
 from roadenv.vehicle import core as vc
 from roadenv.vehicle.model import stiffness_matrix
 
