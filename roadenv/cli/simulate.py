@@ -17,6 +17,7 @@ import numpy as np
 
 from roadenv._io import atomic_path, atomic_write_text
 from roadenv._validation import check_nonnegative
+from roadenv.comfort.metrics import RIDE_METRICS
 from roadenv.road.io import check_road_path, load_road
 from roadenv.vehicle.params import CORNERS, ModelOptions, VehicleParams
 from roadenv.vehicle.simulate import check_damping, ride_metrics, simulate
@@ -131,18 +132,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 _UNITS = {
-    "body_acc_rms": "m/s^2",
+    **{name: unit for name, (unit, _) in RIDE_METRICS.items()},
     "body_acc_weighted_rms": "m/s^2 (ISO 2631-1 Wk)",
-    "vdv": "m/s^1.75",
-    "body_acc_max": "m/s^2",
-    "pitch_rms": "rad",
-    "roll_rms": "rad",
     "tire_force_rms": "N (dynamic)",
-    "tire_load_ratio_rms": "-",
-    "deflection_rms": "m",
-    "deflection_max": "m",
-    "lift_off_fraction": "-",
-    "damper_power": "W",
     "duration": "s",
     "fs": "Hz",
     "skip": "s",

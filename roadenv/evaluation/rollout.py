@@ -16,16 +16,17 @@ from typing import Any
 import numpy as np
 
 from roadenv.comfort import vdv_of_weighted
+from roadenv.comfort.metrics import RIDE_METRICS
 from roadenv.vehicle.params import CORNERS
 
 #: Per-episode metrics: name -> (unit, definition). Lower is better for all but
 #: ``mean_reward``.
 METRICS: dict[str, tuple[str, str]] = {
-    "body_acc_weighted_rms": ("m/s^2", "RMS of the ISO 2631-1 Wk-weighted heave acceleration (info weighted_acc)"),
-    "body_acc_rms": ("m/s^2", "RMS of the unweighted heave acceleration at the c.o.g."),
-    "vdv": ("m/s^1.75", "vibration dose value of the weighted heave acceleration, (sum a_w^4 dt)^(1/4)"),
-    "roll_rms": ("rad", "RMS roll angle"),
-    "pitch_rms": ("rad", "RMS pitch angle"),
+    "body_acc_weighted_rms": RIDE_METRICS["body_acc_weighted_rms"],
+    "body_acc_rms": RIDE_METRICS["body_acc_rms"],
+    "vdv": RIDE_METRICS["vdv"],
+    "roll_rms": RIDE_METRICS["roll_rms"],
+    "pitch_rms": RIDE_METRICS["pitch_rms"],
     "tire_force_rms": ("N", "RMS dynamic tyre force, mean of the four corners"),
     **{f"tire_force_rms_{c}": ("N", f"RMS dynamic tyre force, {c}") for c in CORNERS},
     "tire_load_rel_rms": ("-", "RMS dynamic / static tyre load, mean of the four corners"),
@@ -33,7 +34,7 @@ METRICS: dict[str, tuple[str, str]] = {
     "deflection_max": ("m", "largest |suspension deflection| over the four corners"),
     "bump_contacts": ("count", "bump-stop contact events: steps at which a wheel's bump force becomes nonzero, summed over wheels"),
     "mean_reward": ("1/step", "mean env reward per step (default weights unless env options change them)"),
-    "damper_energy": ("J", "energy dissipated by the four dampers over the episode"),
+    "damper_energy": RIDE_METRICS["damper_energy"],
     "terminated": ("fraction", "1 if the episode ended on a physical failure (lift-off, overtravel), else 0"),
 }  # fmt: skip
 

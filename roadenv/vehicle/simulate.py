@@ -290,7 +290,7 @@ def ride_metrics(response: Response, *, skip: float = 0.0) -> dict[str, Any]:
         body_acc_max: peak |heave acceleration| [m/s^2];
         pitch_rms, roll_rms: [rad] (Table 2's alpha_rms, beta_rms);
         tire_force_rms: RMS dynamic tyre force, four values FL FR RL RR [N] (Ft_rms);
-        tire_load_ratio_rms: tire_force_rms / static load, four values [-];
+        tire_load_rel_rms: tire_force_rms / static load, four values [-];
         deflection_rms: RMS suspension deflection, four values [m];
         deflection_max: peak |deflection|, four values [m];
         lift_off_fraction: share of samples with tire_force <= -static load, four values;
@@ -314,7 +314,7 @@ def ride_metrics(response: Response, *, skip: float = 0.0) -> dict[str, Any]:
         "pitch_rms": float(_rms(win.pitch)),
         "roll_rms": float(_rms(win.roll)),
         "tire_force_rms": _rms(win.tire_force).tolist(),
-        "tire_load_ratio_rms": (_rms(win.tire_force) / win.static_load).tolist(),
+        "tire_load_rel_rms": (_rms(win.tire_force) / win.static_load).tolist(),
         "deflection_rms": _rms(win.deflection).tolist(),
         "deflection_max": np.max(np.abs(win.deflection), axis=1).tolist(),
         "lift_off_fraction": np.mean(win.tire_force <= -load, axis=1).tolist(),

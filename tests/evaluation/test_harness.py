@@ -284,3 +284,17 @@ def test_tradeoff_figure_puts_each_agent_at_its_changes(result_two_conditions) -
         )
         assert points == expected
         assert (0.0, 0.0) in points  # passive is the origin
+
+
+def test_one_set_of_ride_metric_names() -> None:
+    """roadenv simulate and the evaluation name and unit a shared metric the same way."""
+    from roadenv.comfort.metrics import RIDE_METRICS
+    from roadenv.vehicle.simulate import ride_metrics, simulate, sine_profile
+
+    shared = set(METRICS) & set(RIDE_METRICS)
+    assert {"body_acc_weighted_rms", "vdv", "tire_load_rel_rms", "deflection_max"} <= shared
+    for name in shared:
+        assert METRICS[name][0] == RIDE_METRICS[name][0], name
+    response = simulate(sine_profile(1.5, (1, 1, 1, 1), duration=2.0, fs=500.0), 2300.0)
+    keys = set(ride_metrics(response)) - {"duration", "fs", "skip", "corners"}
+    assert keys <= set(RIDE_METRICS), keys - set(RIDE_METRICS)

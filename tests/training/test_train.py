@@ -23,13 +23,16 @@ ROOT = Path(__file__).resolve().parents[2]
 QUIET = RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0)
 
 
-def run_train(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess[str]:
+def run_train(
+    *args: str, timeout: float = 300.0, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, str(ROOT / "train.py"), *args],
         capture_output=True,
         text=True,
         timeout=timeout,
         cwd=ROOT,
+        env=env,
     )
 
 
@@ -47,12 +50,18 @@ def test_train_py_smoke_run_writes_a_complete_run_directory(
 ) -> None:
     run = tmp_path / algo
     preset = f"{algo}-fast"
+    scratch = tmp_path / "tmp"  # the system's temp directory, as the run sees it
+    scratch.mkdir()
     proc = run_train(
         "--algo", algo, "--preset", preset, "--timesteps", steps, "--n-envs", "2",
         "--run-dir", str(run), "--eval-episodes", "2", "--baselines", "skyhook",
         "--no-progress", *extra,
+        env={**os.environ, "TMPDIR": str(scratch)},
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
+    # Nothing outside the run directory: SB3 makes an SB3-<date> folder in the temp
+    # directory when it has no logger folder.
+    assert list(scratch.iterdir()) == []
     for name in ("model.zip", "vecnormalize.pkl", "config.json", "command.txt",
                  "training.json", "learning_curve.png", "episodes.csv"):  # fmt: skip
         assert (run / name).is_file(), name

@@ -1,0 +1,67 @@
+"""Importing the library changes no process-wide state: backend, warning filters, umask."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+SCRIPT = r"""
+import json, os, pkgutil, importlib, warnings
+import matplotlib
+
+# Third-party libraries install warning filters of their own when imported: import them
+# first, so that what changes afterwards is the project's doing.
+for dep in ("numpy", "scipy.signal", "scipy.linalg", "numba", "torch", "gymnasium",
+            "stable_baselines3", "stable_baselines3.common.vec_env", "tqdm", "tqdm.auto",
+            "tqdm.rich", "rich", "matplotlib.figure", "matplotlib.backends.backend_agg"):
+    importlib.import_module(dep)
+
+
+def umask():
+    with open("/proc/self/status") as fh:
+        return next(line.split()[1] for line in fh if line.startswith("Umask:"))
+
+
+before = {
+    "filters": repr(warnings.filters),
+    "backend": matplotlib.rcParams._get_backend_or_none(),
+    "umask": umask(),
+}
+import roadenv, agents
+
+names = []
+for pkg in (roadenv, agents):
+    for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
+        importlib.import_module(info.name)
+        names.append(info.name)
+after = {
+    "filters": repr(warnings.filters),
+    "backend": matplotlib.rcParams._get_backend_or_none(),
+    "umask": umask(),
+}
+print(json.dumps({"before": before, "after": after, "modules": len(names)}))
+"""
+
+
+def test_importing_every_module_sets_no_process_wide_state() -> None:
+    out = subprocess.run(
+        [sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=300, check=True
+    )
+    doc = json.loads(out.stdout.strip().splitlines()[-1])
+    assert doc["modules"] > 40
+    assert doc["after"] == doc["before"]
+
+
+def test_atomic_write_leaves_the_umask_alone(tmp_path) -> None:
+    import os
+
+    from roadenv._io import atomic_write_text
+
+    old = os.umask(0o027)
+    try:
+        atomic_write_text(tmp_path / "a.txt", "x")
+        assert os.umask(0o027) == 0o027  # unchanged by the write
+        assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o640
+    finally:
+        os.umask(old)
