@@ -29,6 +29,14 @@ def check_nonnegative(name: str, value: Any) -> float:
     return v
 
 
+def check_finite(name: str, value: Any) -> float:
+    """Return ``value`` as a float, or raise if it is not a finite number."""
+    v = _as_float(name, value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return v
+
+
 def check_in_range(
     name: str,
     value: Any,

@@ -3,8 +3,9 @@
 Each subcommand lives in its own module of :mod:`roadenv.cli` exposing
 ``register(subparsers)``, which adds its parser and sets ``func`` to a callable
 taking the parsed namespace and returning an exit code. A ``ValueError`` or
-``FileNotFoundError`` raised by a command becomes a one-line message on stderr
-and exit code 2, never a traceback.
+``FileNotFoundError`` raised by a command (or an ``ImportError`` naming a missing
+optional package) becomes a one-line message on stderr and exit code 2, never a
+traceback.
 """
 
 from __future__ import annotations
@@ -56,7 +57,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
+    except (
+        ValueError,
+        FileNotFoundError,
+        IsADirectoryError,
+        PermissionError,
+        ImportError,
+    ) as exc:
         print(f"roadenv {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

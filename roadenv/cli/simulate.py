@@ -64,15 +64,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``simulate`` subcommand."""
     p = subparsers.add_parser(
         "simulate",
-        help="drive the 7-DOF car over a road file (.npz/.csv) with fixed dampers",
+        help="drive the 7-DOF car over a road file (.npz/.csv/.crg) with fixed dampers",
         description=(
             "Integrate the seed paper's 7-DOF ride model (eqs. 21-23, Table 1) over a "
-            "four-wheel road file (t,x,FL,FR,RL,RR) or a measured profile (x,z_left,z_right, "
-            "needs --speed-kmh) with fixed damper coefficients; write the response (.npz) "
-            "and optionally the ride metrics (.json)."
+            "four-wheel road file (t,x,FL,FR,RL,RR), a four-poster rig input (t,FL,FR,RL,RR, "
+            "no x), a measured profile (x,z_left,z_right, needs --speed-kmh) or an OpenCRG "
+            "road (.crg, needs --speed-kmh) with fixed damper coefficients; write the "
+            "response (.npz) and optionally the ride metrics (.json)."
         ),
     )
-    p.add_argument("--road", required=True, help="road file, .npz or .csv")
+    p.add_argument(
+        "--road",
+        required=True,
+        help="road file: .npz or .csv (profile, rig input or measured), .crg (OpenCRG)",
+    )
     p.add_argument(
         "--damping",
         required=True,
@@ -89,7 +94,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--speed-kmh",
         type=float,
         default=None,
-        help="speed [km/h] for a measured x,z_left,z_right profile (ignored for t,x,FL.. files)",
+        help="speed [km/h] for a measured x,z_left,z_right profile or a .crg road "
+        "(ignored for t,x,FL.. and t,FL.. files)",
+    )
+    p.add_argument(
+        "--lateral-offset",
+        type=float,
+        default=0.0,
+        help="[.crg] shift of both wheel tracks to the left [m] (0: v = +-track/2)",
     )
     p.add_argument(
         "--skip",
@@ -109,7 +121,7 @@ def run(args: argparse.Namespace) -> int:
     damping = parse_damping(args.damping)
     skip = check_nonnegative("skip", args.skip)
     check_road_path(args.road)
-    profile = load_road(args.road, speed_kmh=args.speed_kmh)
+    profile = load_road(args.road, speed_kmh=args.speed_kmh, lateral_offset=args.lateral_offset)
     params = VehicleParams()
     response = simulate(profile, damping, params, ModelOptions(tyre=args.tyre))
     metrics = ride_metrics(response, skip=skip)

@@ -1,4 +1,5 @@
-"""Road files: save and load four-wheel profiles (.npz, .csv) and measured profiles (.csv).
+"""Road files: four-wheel profiles (.npz, .csv), measured profiles (.csv), rig inputs (.csv)
+and OpenCRG roads (.crg).
 
 Formats
 -------
@@ -15,6 +16,14 @@ It loads as a non-periodic :class:`FourWheelRoad` (:func:`load_four_wheel_road`)
 or, given a speed, as the :class:`FourWheelProfile` the car drives
 (:func:`load_road`): the front axle starts one wheelbase in, samples at fs = V / dx.
 
+``.csv`` (or ``.npz``) rig input: columns ``t,FL,FR,RL,RR`` and no ``x`` (a
+four-poster rig has no distance). :func:`load_road` returns a
+:class:`~roadenv.road.rig.RigInput`; it has no spatial form.
+
+``.crg``: an ASAM OpenCRG file in any of its four formats (KRBI, KDBI, LRFI, LDFI),
+read through PyOpenCRG (see :mod:`roadenv.road.crg`): the tracks are the surface at
+v = +track/2 and -track/2 (shifted by ``lateral_offset``), on a uniform grid in u.
+
 Lines starting with ``#`` before the header are skipped. Every problem (unknown
 extension, missing columns, NaN / inf, non-increasing t or x) is a ValueError raised
 before any work; writing is atomic (:func:`roadenv._io.atomic_path`).
@@ -29,24 +38,31 @@ import numpy as np
 from numpy.typing import NDArray
 
 from roadenv._io import atomic_path
-from roadenv._validation import check_nonnegative, check_positive
+from roadenv._validation import check_finite, check_nonnegative, check_positive
+from roadenv.road.crg import read_crg_road
 from roadenv.road.generate import WHEELBASE_DEFAULT, WHEELS, FourWheelProfile, FourWheelRoad
+from roadenv.road.rig import RigInput
 
 #: Columns of a four-wheel profile file.
 PROFILE_COLUMNS: tuple[str, ...] = ("t", "x", *WHEELS)
 #: Columns of a measured two-track profile file.
 MEASURED_COLUMNS: tuple[str, ...] = ("x", "z_left", "z_right")
-#: File extensions understood.
+#: Columns of a four-poster rig input (no distance).
+RIG_COLUMNS: tuple[str, ...] = ("t", *WHEELS)
+#: File extensions of time profiles (:func:`save_profile`).
 EXTENSIONS: tuple[str, ...] = (".npz", ".csv")
+#: File extensions of road files read (:func:`load_road`) or written by ``roadenv road``.
+ROAD_EXTENSIONS: tuple[str, ...] = (*EXTENSIONS, ".crg")
 
 PathLike = str | os.PathLike[str]
 
 
-def _extension(path: PathLike) -> str:
+def _extension(path: PathLike, allowed: tuple[str, ...] = ROAD_EXTENSIONS) -> str:
     ext = Path(path).suffix.lower()
-    if ext not in EXTENSIONS:
+    if ext not in allowed:
         raise ValueError(
-            f"path must end in {' or '.join(EXTENSIONS)}, got {str(path)!r} (extension {ext!r})"
+            f"path must end in {', '.join(allowed[:-1])} or {allowed[-1]}, got {str(path)!r} "
+            f"(extension {ext!r})"
         )
     return ext
 
@@ -59,7 +75,12 @@ def check_road_path(path: PathLike) -> Path:
 
 def save_profile(path: PathLike, profile: FourWheelProfile) -> Path:
     """Write ``profile`` to ``path`` (.npz or .csv), atomically; return the path."""
-    ext = _extension(path)
+    if Path(path).suffix.lower() == ".crg":
+        raise ValueError(
+            f"a FourWheelProfile is a time signal and cannot be written as .crg ({str(path)!r}): "
+            "OpenCRG holds a spatial road; write the FourWheelRoad with roadenv.road.crg.save_crg"
+        )
+    ext = _extension(path, EXTENSIONS)
     if not isinstance(profile, FourWheelProfile):
         raise ValueError(f"profile must be a FourWheelProfile, got {type(profile).__name__}")
     target = Path(path)
@@ -108,9 +129,12 @@ def _read_csv(path: Path) -> dict[str, NDArray[np.float64]]:
     else:
         raise ValueError(
             f"{path}: the first line must be a header naming the columns "
-            f"({','.join(PROFILE_COLUMNS)} or {','.join(MEASURED_COLUMNS)}), got numbers"
+            f"({','.join(PROFILE_COLUMNS)}, {','.join(RIG_COLUMNS)} or "
+            f"{','.join(MEASURED_COLUMNS)}), got numbers"
         )
-    if "t" in names or any(w in names for w in WHEELS):
+    if "t" in names and "x" not in names:
+        wanted = RIG_COLUMNS
+    elif "t" in names or any(w in names for w in WHEELS):
         wanted = PROFILE_COLUMNS
     elif "z_left" in names or "z_right" in names:
         wanted = MEASURED_COLUMNS
@@ -119,8 +143,8 @@ def _read_csv(path: Path) -> dict[str, NDArray[np.float64]]:
     missing = [c for c in wanted if c not in names]
     if not wanted or missing:
         raise ValueError(
-            f"{path}: CSV must have columns {','.join(PROFILE_COLUMNS)} (profile) or "
-            f"{','.join(MEASURED_COLUMNS)} (measured); "
+            f"{path}: CSV must have columns {','.join(PROFILE_COLUMNS)} (profile), "
+            f"{','.join(RIG_COLUMNS)} (rig) or {','.join(MEASURED_COLUMNS)} (measured); "
             + (f"missing column(s) {', '.join(missing)}" if missing else f"got {','.join(names)}")
         )
     try:
@@ -148,6 +172,8 @@ def _read(path: PathLike) -> dict[str, NDArray[np.float64]]:
         raise ValueError(f"{p}: not a readable .npz file ({exc})") from None
     if "z_left" in cols or "z_right" in cols:
         wanted: tuple[str, ...] = MEASURED_COLUMNS
+    elif "t" in cols and "x" not in cols:
+        wanted = RIG_COLUMNS
     else:
         wanted = PROFILE_COLUMNS
     missing = [c for c in wanted if c not in cols]
@@ -180,36 +206,97 @@ def _is_measured(cols: dict[str, NDArray[np.float64]]) -> bool:
     return "z_left" in cols and "t" not in cols
 
 
-def load_four_wheel_road(
-    path: PathLike, *, wheelbase: float = WHEELBASE_DEFAULT, track: float = 1.61
-) -> FourWheelRoad:
-    """Load the spatial form of a road file as a non-periodic :class:`FourWheelRoad`.
+def _is_rig(cols: dict[str, NDArray[np.float64]]) -> bool:
+    return "t" in cols and "x" not in cols and "z_left" not in cols
 
-    For an ``x,z_left,z_right`` file the tracks are z_left and z_right. For a profile
-    file (t, x, FL..RR) they are FL and FR against x (which must be uniformly spaced);
-    the targets of an .npz are kept.
+
+def _check_no_offset(path: PathLike, lateral_offset: float) -> None:
+    if lateral_offset != 0.0:
+        raise ValueError(
+            f"lateral_offset applies to a .crg road (a surface in v); {path} holds two tracks, "
+            f"so lateral_offset must be 0, got {lateral_offset:g}"
+        )
+
+
+def _resample(
+    x: NDArray[np.float64], tracks: tuple[NDArray[np.float64], ...], dx: float
+) -> tuple[NDArray[np.float64], ...]:
+    """Tracks sampled at x[0] + k dx (k up to the last x), by linear interpolation."""
+    n = int(np.floor((x[-1] - x[0]) / dx + 1e-9)) + 1
+    if n < 2:
+        raise ValueError(f"dx = {dx:g} m must be at most the road's length {x[-1] - x[0]:g} m")
+    xs = np.minimum(x[0] + dx * np.arange(n, dtype=np.float64), x[-1])
+    return tuple(np.interp(xs, x, z) for z in tracks)
+
+
+def _check_one_length(
+    path: PathLike, cols: dict[str, NDArray[np.float64]], names: tuple[str, ...]
+) -> None:
+    sizes = {k: v.size for k, v in cols.items() if k in names}
+    if len(set(sizes.values())) != 1:
+        raise ValueError(f"{path}: columns {', '.join(names)} must have one length, got {sizes}")
+
+
+def load_four_wheel_road(
+    path: PathLike,
+    *,
+    wheelbase: float = WHEELBASE_DEFAULT,
+    track: float = 1.61,
+    dx: float | None = None,
+    lateral_offset: float = 0.0,
+) -> FourWheelRoad:
+    """Load the spatial form of a road file as a :class:`FourWheelRoad`.
+
+    For a ``.crg`` file the tracks are the OpenCRG surface at v = +track/2 (left)
+    and -track/2 (right), shifted by ``lateral_offset``, with the file's modifiers
+    and options applied (:func:`roadenv.road.crg.read_crg_road`); periodic if the
+    file repeats (border_mode_u = 3), else measured. For an ``x,z_left,z_right``
+    file the tracks are z_left and z_right. For a profile file (t, x, FL..RR) they
+    are FL and FR against x (which must be uniformly spaced); the targets of an .npz
+    are kept. The last two load as non-periodic (measured) roads.
 
     Args:
-        path: .npz or .csv file.
-        wheelbase: L [m] of the road object.
-        track: track width [m] (metadata).
+        path: .crg, .npz or .csv file.
+        wheelbase: L [m] of the road object (a .crg must be longer than L).
+        track: track width [m]: where a .crg is read; metadata for the others.
+        dx: grid spacing [m]; None: the file's own (its u increment, or its x step).
+            Given, a .crg surface is evaluated at u0 + k dx and a two-track file is
+            linearly interpolated there.
+        lateral_offset: lateral shift of both tracks [m] (positive to the left);
+            .crg only.
     """
     wheelbase = check_nonnegative("wheelbase", wheelbase)
     track = check_positive("track", track)
+    if dx is not None:
+        dx = check_positive("dx", dx)
+    lateral_offset = check_finite("lateral_offset", lateral_offset)
+    if _extension(path) == ".crg":
+        return read_crg_road(
+            path, wheelbase=wheelbase, track=track, dx=dx, lateral_offset=lateral_offset
+        )
+    _check_no_offset(path, lateral_offset)
     cols = _read(path)
+    if _is_rig(cols):
+        raise ValueError(
+            f"{path}: a rig input ({','.join(RIG_COLUMNS)}) has no distance x; it has no "
+            "spatial form (load it with load_road)"
+        )
     _check_columns(path, cols)
     x = cols["x"]
-    dx = _uniform_dx(path, x)
+    step = _uniform_dx(path, x)
     if _is_measured(cols):
         left, right = cols["z_left"], cols["z_right"]
         targets: dict[str, NDArray | None] = {}
     else:
         left, right = cols["FL"], cols["FR"]
         targets = {k: cols.get(k) for k in ("target_n", "target_psd", "target_coherence")}
+    if dx is not None:
+        left, right = _resample(x, (left, right), dx)
+        step = dx
     return FourWheelRoad(
         left,
         right,
-        dx,
+        step,
         wheelbase=wheelbase,
         track=track,
         periodic=False,
@@ -219,22 +306,42 @@ def load_four_wheel_road(
 
 
 def load_road(
-    path: PathLike, *, speed_kmh: float | None = None, wheelbase: float = WHEELBASE_DEFAULT
-) -> FourWheelProfile:
-    """Load a road file as the :class:`FourWheelProfile` the car drives.
+    path: PathLike,
+    *,
+    speed_kmh: float | None = None,
+    wheelbase: float = WHEELBASE_DEFAULT,
+    lateral_offset: float = 0.0,
+) -> FourWheelProfile | RigInput:
+    """Load a road file as the wheel inputs the car drives.
 
     Args:
-        path: .npz or .csv; either a four-wheel profile (t, x, FL, FR, RL, RR) or a
-            measured profile (x, z_left, z_right).
-        speed_kmh: vehicle speed [km/h]; required for a measured profile (the car
-            drives it at this speed, sampled at fs = V / dx, the front axle starting
-            one wheelbase in); ignored for a profile file, which already has t.
-        wheelbase: L [m] used to build the rear-wheel inputs of a measured profile.
+        path: .npz, .csv or .crg: a four-wheel profile (t, x, FL, FR, RL, RR), a
+            measured profile (x, z_left, z_right), an OpenCRG road (.crg) or a rig
+            input (t, FL, FR, RL, RR without x, returned as a :class:`RigInput`).
+        speed_kmh: vehicle speed [km/h]; required for a measured profile and a .crg
+            (the car drives it at this speed, sampled at fs = V / dx, the front axle
+            starting one wheelbase in); ignored for a profile or rig file, which
+            already has t.
+        wheelbase: L [m] used to build the rear-wheel inputs of a measured road.
+        lateral_offset: lateral shift of the tracks on a .crg surface [m].
     """
     wheelbase = check_nonnegative("wheelbase", wheelbase)
     if speed_kmh is not None:
         speed_kmh = check_positive("speed_kmh", speed_kmh)
+    lateral_offset = check_finite("lateral_offset", lateral_offset)
+    if _extension(path) == ".crg":
+        if speed_kmh is None:
+            raise ValueError(
+                f"{path}: a .crg road needs speed_kmh (a number > 0) to become a time signal"
+            )
+        road = load_four_wheel_road(path, wheelbase=wheelbase, lateral_offset=lateral_offset)
+        return road.time_series(speed_kmh / 3.6)
+    _check_no_offset(path, lateral_offset)
     cols = _read(path)
+    if _is_rig(cols):
+        _check_columns(path, cols)
+        _check_one_length(path, cols, RIG_COLUMNS)
+        return RigInput(cols["t"], np.stack([cols[w] for w in WHEELS]))
     if _is_measured(cols):
         if speed_kmh is None:
             raise ValueError(
@@ -254,9 +361,7 @@ def load_road(
     _check_columns(path, cols)
     if cols["t"].size < 2:
         raise ValueError(f"{path}: a profile needs at least 2 samples")
-    sizes = {k: v.size for k, v in cols.items() if k in PROFILE_COLUMNS}
-    if len(set(sizes.values())) != 1:
-        raise ValueError(f"{path}: columns t, x, FL, FR, RL, RR must have one length, got {sizes}")
+    _check_one_length(path, cols, PROFILE_COLUMNS)
     return FourWheelProfile(
         cols["t"],
         cols["x"],

@@ -78,7 +78,7 @@ def test_road_bad_input(
 def test_road_bad_extension(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rc = main(["road", "--out", str(tmp_path / "road.txt")])
     assert rc == 2
-    assert "path must end in .npz or .csv" in capsys.readouterr().err
+    assert "path must end in .npz, .csv or .crg" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
 
 

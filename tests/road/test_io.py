@@ -114,8 +114,10 @@ def test_bad_npz(tmp_path: Path) -> None:
 def test_bad_paths(tmp_path: Path, profile) -> None:
     with pytest.raises(ValueError, match=r"path must end in \.npz or \.csv"):
         save_profile(tmp_path / "r.txt", profile)
-    with pytest.raises(ValueError, match=r"path must end in \.npz or \.csv"):
+    with pytest.raises(ValueError, match=r"path must end in \.npz, \.csv or \.crg"):
         load_road(tmp_path / "r.json")
+    with pytest.raises(ValueError, match=r"cannot be written as \.crg.*save_crg"):
+        save_profile(tmp_path / "r.crg", profile)
     with pytest.raises(FileNotFoundError):
         load_road(tmp_path / "absent.npz")
     with pytest.raises(ValueError, match="profile"):
