@@ -12,6 +12,8 @@ import pytest
 from roadenv.cli.main import main
 from roadenv.road.io import load_road
 
+EPS = np.finfo(np.float64).eps
+
 
 def test_road_writes_npz(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "road.npz"
@@ -246,3 +248,106 @@ def test_missing_out_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "required: --out" in err
+
+
+# --------------------------------------------------------------------------------------
+# OpenCRG output and obstacles
+# --------------------------------------------------------------------------------------
+def test_road_writes_crg(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--out .crg: the spatial road of generate_road, tracks at +-track/2, targets in comments."""
+    import pyopencrg
+
+    from roadenv.road import generate_road
+    from roadenv.road.io import load_four_wheel_road
+
+    out = tmp_path / "r.crg"
+    args = ["road", "--road-class", "D", "--length-m", "150", "--dx", "0.04", "--seed", "4"]
+    assert main([*args, "--track", "1.5", "--out", str(out)]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.count("\n") == 0 and "3750 samples every 0.04 m" in line and "KDBI" in line
+    ref = generate_road(4, road_class="D", length_m=150.0, dx=0.04, track=1.5)
+    back = load_four_wheel_road(out, track=1.5)
+    assert back.periodic and back.n_samples == ref.n_samples == 3750 and back.dx == 0.04
+    k = np.arange(ref.n_samples)
+    for mine, orig in ((back.left, ref.left), (back.right, ref.right)):
+        tol = 2 * k * EPS * np.abs(np.diff(orig)).max() + 8 * EPS * np.abs(orig).max()
+        assert np.all(np.abs(mine - orig) <= tol)
+    raw = pyopencrg.read(out)
+    assert raw.v.tolist() == [-0.75, 0.75]
+    text = " ".join(raw.comments)
+    for part in (
+        "class D",
+        "Gd(n0) = 0.001024 m^3",
+        "w = 2",
+        "band 0.011 to 2.83 cycles/m",
+        "Omega_p = 1.6 rad/m, p = 0.8",
+        "B = 1.5 m",
+        "with the frequency compensation",
+        "seed 4",
+    ):
+        assert part in text, part
+    kr = tmp_path / "k.crg"
+    assert main(["road", "--length-m", "100", "--crg-format", "LRFI", "--out", str(kr)]) == 0
+    assert b"#:LRFI" in kr.read_bytes()[:4000]
+
+
+@pytest.mark.parametrize(
+    ("out", "extra", "match"),
+    [
+        ("r.crg", ["--fs", "500"], "--fs applies to a time profile"),
+        ("r.crg", ["--speed-kmh", "50", "--duration", "3"], "--speed-kmh, --duration apply"),
+        ("r.npz", ["--dx", "0.1"], "--dx applies to a .crg road"),
+        ("r.csv", ["--crg-format", "KRBI"], "--crg-format applies"),
+        ("r.crg", ["--dx", "0.0005"], "minimal increment"),
+        ("r.crg", ["--pothole", "10,0.03,0.3"], "--pothole must be"),
+        ("r.crg", ["--bump", "990,0.03,20"], "must lie on the road"),
+        ("r.npz", ["--hump", "500,0.05,3"], "must start where a wheel passes"),
+        ("r.npz", ["--step", "20,0"], "height of a step must be non-zero"),
+    ],
+)
+def test_road_bad_output_options(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], out: str, extra: list[str], match: str
+) -> None:
+    rc = main(["road", *extra, "--out", str(tmp_path / out)])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("roadenv road: error: ") and match in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_road_obstacles_on_a_profile(tmp_path: Path) -> None:
+    """Each wheel gets the obstacles' closed form: at x in front, at x - L behind."""
+    from roadenv.road import generate_profile
+    from roadenv.road.obstacles import Obstacle, obstacle_tracks
+
+    out = tmp_path / "o.npz"
+    args = ["--duration", "6", "--seed", "2", "--wheelbase", "2.6"]
+    obs_args = ["--bump", "40,0.05,0.5,right", "--pothole", "60,0.03,0.4,left", "--step", "80,0.01"]
+    assert main(["road", *args, *obs_args, "--out", str(out)]) == 0
+    prof = load_road(out)
+    ref = generate_profile(2, "C", 70.0, 6.0, 1000.0, wheelbase=2.6)
+    obs = [
+        Obstacle("bump", 40.0, 0.05, 0.5, "right"),
+        Obstacle("pothole", 60.0, 0.03, 0.4, "left"),
+        Obstacle("step", 80.0, 0.01, 0.0),
+    ]
+    added = prof.heights - ref.heights
+    expect = np.concatenate([obstacle_tracks(ref.x, obs), obstacle_tracks(ref.x - 2.6, obs)])
+    np.testing.assert_allclose(added, expect, rtol=0, atol=4 * EPS * 0.1)
+    # the top of the bump lies within half a sample (9.7 mm) of a sample: 1 - cos(pi 9.7/500)
+    assert added[1].max() == pytest.approx(0.05, rel=1.9e-3)
+    assert added[0].min() == pytest.approx(-0.03, rel=1e-12)
+
+
+def test_road_obstacles_on_a_crg(tmp_path: Path) -> None:
+    from roadenv.road import generate_road
+    from roadenv.road.io import load_four_wheel_road
+    from roadenv.road.obstacles import Obstacle
+
+    out = tmp_path / "o.crg"
+    assert main(["road", "--length-m", "120", "--hump", "30,0.07,3.7", "--out", str(out)]) == 0
+    back = load_four_wheel_road(out)
+    ref = generate_road(0, road_class="C", length_m=120.0, dx=0.05)
+    hump = Obstacle("hump", 30.0, 0.07, 3.7).profile(ref.x)
+    for mine, orig in ((back.left, ref.left), (back.right, ref.right)):
+        np.testing.assert_allclose(mine - orig, hump, rtol=0, atol=1e-15)

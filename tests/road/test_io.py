@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from roadenv.road.generate import FourWheelRoad, generate_profile
+from roadenv.road import WHEELS, FourWheelRoad, generate_profile
 from roadenv.road.io import load_four_wheel_road, load_road, save_profile
+from roadenv.road.rig import RigInput
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +50,53 @@ def test_csv_round_trip(tmp_path: Path, profile) -> None:
     road = load_four_wheel_road(path)
     assert not road.periodic
     np.testing.assert_allclose(road.left, profile.heights[0], rtol=1e-9, atol=1e-15)
+
+
+def test_measured_csv_resampled_to_a_grid(tmp_path: Path) -> None:
+    """dx given: the two tracks are interpolated linearly at x0 + k dx (exact for lines)."""
+    x = 3.0 + np.arange(101) * 0.1
+    rows = "\n".join(f"{a:.1f},{0.01 * a:.4f},{-0.02 * a:.4f}" for a in x)
+    road = load_four_wheel_road(_measured(tmp_path, "x,z_left,z_right\n" + rows + "\n"), dx=0.25)
+    assert road.dx == 0.25 and road.x0 == 3.0 and road.n_samples == 41
+    np.testing.assert_allclose(road.left, 0.01 * road.x, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(road.right, -0.02 * road.x, rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="dx = 20 m must be at most"):
+        load_four_wheel_road(tmp_path / "measured.csv", dx=20.0)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_rig_input_has_no_x(tmp_path: Path, profile, suffix: str) -> None:
+    """t,FL,FR,RL,RR without x: a RigInput with exactly those signals."""
+    path = tmp_path / f"rig{suffix}"
+    if suffix == ".csv":
+        data = np.column_stack([profile.t, *profile.heights])
+        np.savetxt(path, data, delimiter=",", header="t,FL,FR,RL,RR", comments="", fmt="%.17g")
+    else:
+        np.savez(path, t=profile.t, **{w: profile.heights[i] for i, w in enumerate(WHEELS)})
+    rig = load_road(path, speed_kmh=50.0)  # a speed is not needed, and not used
+    assert isinstance(rig, RigInput) and not hasattr(rig, "x")
+    np.testing.assert_array_equal(rig.t, profile.t)
+    np.testing.assert_array_equal(rig.heights, profile.heights)
+    assert rig.fs == pytest.approx(500.0) and rig.n_samples == profile.n_samples
+    np.testing.assert_array_equal(rig.wheel("RL"), profile.heights[2])
+    assert rig.duration == pytest.approx(profile.duration)
+    with pytest.raises(ValueError, match="rig input.*no distance x"):
+        load_four_wheel_road(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("t,FL,FR,RL\n0,0,0,0\n1,0,0,0\n", "missing column.*RR"),
+        ("t,FL,FR,RL,RR\n0,0,0,0,0\n0,0,0,0,0\n", "t must be strictly increasing"),
+        ("t,FL,FR,RL,RR\n0,0,0,0,0\n1,0,nan,0,0\n", "FR holds NaN"),
+    ],
+)
+def test_bad_rig_input(tmp_path: Path, text: str, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        load_road(_measured(tmp_path, text))
+    with pytest.raises(ValueError, match="heights must have shape"):
+        RigInput(np.arange(3.0), np.zeros((3, 3)))
 
 
 def _measured(tmp_path: Path, text: str) -> Path:

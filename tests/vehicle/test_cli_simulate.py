@@ -143,3 +143,66 @@ def test_bad_road_file_is_one_line_naming_the_problem(
     assert err.count("\n") == 0 and err.startswith("roadenv simulate: error") and message in err
     assert "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv"]
+
+
+def test_simulate_a_rig_input_without_x(road_file: Path, tmp_path: Path) -> None:
+    """A four-poster rig CSV (t, FL, FR, RL, RR): the same response as the profile it plays."""
+    profile = load_road(road_file)
+    rig = tmp_path / "rig.csv"
+    data = np.column_stack([profile.t, *profile.heights])
+    np.savetxt(rig, data, delimiter=",", header="t,FL,FR,RL,RR", comments="", fmt="%.17g")
+    a, b = tmp_path / "a.npz", tmp_path / "b.npz"
+    assert main(["simulate", "--road", str(road_file), "--damping", "2000", "--out", str(a)]) == 0
+    assert main(["simulate", "--road", str(rig), "--damping", "2000", "--out", str(b)]) == 0
+    with np.load(a) as za, np.load(b) as zb:
+        for name in za.files:
+            np.testing.assert_array_equal(za[name], zb[name], err_msg=name)
+
+
+def test_simulate_an_opencrg_road(tmp_path: Path, capsys) -> None:
+    """--road FILE.crg --speed-kmh V: the response over the road the file was written from."""
+    from roadenv.road import generate_road
+    from roadenv.road.crg import save_crg
+
+    road = generate_road(5, road_class="C", length_m=120.0, dx=0.05)
+    crg = save_crg(tmp_path / "r.crg", road)
+    out = tmp_path / "resp.npz"
+    assert main(["simulate", "--road", str(crg), "--damping", "2300,2300,2400,2400",
+                 "--speed-kmh", "54", "--out", str(out)]) == 0  # fmt: skip
+    assert "wrote" in capsys.readouterr().out
+    ref = simulate(road.time_series(15.0), VehicleParams().passive_damping)
+    with np.load(out) as z:
+        np.testing.assert_array_equal(z["t"], ref.t)
+        assert z["t"][1] == pytest.approx(0.05 / 15.0)  # fs = V / dx
+        # the tracks read back to ~1e-15 m and the car is linear: the same response to
+        # round-off (measured: 6e-14 of the largest tyre force)
+        for name in ("body_acc", "pitch", "roll", "tire_force", "deflection"):
+            scale = np.abs(getattr(ref, name)).max()
+            np.testing.assert_allclose(z[name], getattr(ref, name), rtol=0, atol=1e-12 * scale)
+
+
+def test_simulate_bad_opencrg_input_is_one_line_nothing_written(tmp_path: Path, capsys) -> None:
+    from roadenv.road import generate_road
+    from roadenv.road.crg import save_crg
+
+    good = save_crg(tmp_path / "good.crg", generate_road(0, length_m=100.0))
+    bad = tmp_path / "bad.crg"
+    bad.write_bytes(good.read_bytes()[:-500])  # truncated
+    runs = [
+        (["--road", str(bad), "--speed-kmh", "50"], "bad.crg: not a valid OpenCRG file"),
+        (["--road", str(good)], "needs speed_kmh"),
+        (["--road", str(good), "--speed-kmh", "50", "--lateral-offset", "0.2"], "outside"),
+        (["--road", str(tmp_path / "none.crg"), "--speed-kmh", "50"], "no such road file"),
+    ]
+    for args, message in runs:
+        out, js = tmp_path / "r.npz", tmp_path / "m.json"
+        argv = ["simulate", *args, "--damping", "2000", "--out", str(out), "--json", str(js)]
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.count("\n") == 0 and err.startswith("roadenv simulate: error") and message in err
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.crg", "good.crg"]
+    npz = tmp_path / "p.npz"
+    save_profile(npz, generate_profile(0, "C", 50.0, 1.0, 200.0))
+    argv = ["simulate", "--road", str(npz), "--damping", "2000", "--lateral-offset", "0.1"]
+    assert main([*argv, "--out", str(tmp_path / "r.npz")]) == 2
+    assert "lateral_offset applies to a .crg" in capsys.readouterr().err
