@@ -12,16 +12,16 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
-from roadenv._io import atomic_path  # noqa: E402
-from roadenv._validation import check_choice, check_positive  # noqa: E402
-from roadenv.road.coherence import TRACK_DEFAULT, ammon_coherence  # noqa: E402
-from roadenv.road.estimate import coherence_estimate, temporal_psd_welch  # noqa: E402
-from roadenv.road.generate import generate_profile  # noqa: E402
-from roadenv.road.iso8608 import ISO_CLASSES, RoadSpectrum  # noqa: E402
-from roadenv.road.profile import WHEELS, FourWheelProfile  # noqa: E402
+from roadenv._io import atomic_path
+from roadenv._validation import check_choice, check_positive
+from roadenv.road.coherence import TRACK_DEFAULT, ammon_coherence
+from roadenv.road.estimate import coherence_estimate, temporal_psd_welch
+from roadenv.road.generate import generate_profile
+from roadenv.road.iso8608 import ISO_CLASSES, RoadSpectrum
+from roadenv.road.profile import WHEELS, FourWheelProfile
 
 COLOURS = {"FL": "tab:blue", "FR": "tab:red", "RL": "tab:cyan", "RR": "tab:orange"}
 

@@ -19,18 +19,18 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from scipy import signal  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
+from scipy import signal
 
-from roadenv._io import atomic_path  # noqa: E402
-from roadenv._validation import check_positive  # noqa: E402
-from roadenv.comfort import weighted_acceleration, weighting_response  # noqa: E402
-from roadenv.road.generate import generate_profile  # noqa: E402
-from roadenv.vehicle import model  # noqa: E402
-from roadenv.vehicle.params import VehicleParams  # noqa: E402
-from roadenv.vehicle.simulate import simulate, sine_response  # noqa: E402
-from roadenv.vehicle.table2 import response_power  # noqa: E402
+from roadenv._io import atomic_path
+from roadenv._validation import check_positive
+from roadenv.comfort import weighted_acceleration, weighting_response
+from roadenv.road.generate import generate_profile
+from roadenv.vehicle import model
+from roadenv.vehicle.params import VehicleParams
+from roadenv.vehicle.simulate import simulate, sine_response
+from roadenv.vehicle.table2 import response_power
 
 #: Input patterns (FL, FR, RL, RR) of the transmissibility panels.
 PATTERNS: dict[str, np.ndarray] = {

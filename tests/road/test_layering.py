@@ -16,7 +16,7 @@ import roadenv.road
 
 ROAD_DIR = Path(roadenv.road.__file__).parent
 ALLOWED_ROADENV = ("roadenv._validation", "roadenv._io")
-ALLOWED_THIRD_PARTY = ("numpy", "scipy")
+ALLOWED_THIRD_PARTY = ("numpy", "scipy", "pyopencrg")  # pyopencrg: the optional .crg reader
 
 
 def _imports(path: Path) -> list[tuple[int, str, tuple[str, ...]]]:
