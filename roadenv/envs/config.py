@@ -224,8 +224,11 @@ def make_config(config: RideConfig | None = None, **kwargs: Any) -> RideConfig:
     names = {f.name for f in dataclasses.fields(RideConfig)}
     unknown = sorted(set(kwargs) - names)
     if unknown:
+        # Worded as Python's own TypeError ("got an unexpected keyword argument 'x'"),
+        # which wrappers such as TorchRL's GymEnv look for to drop an option they try.
         raise TypeError(
-            f"unknown RoadRide-v0 option(s) {', '.join(unknown)}; valid options: {', '.join(sorted(names))}"
+            f"RoadRide-v0 got an unexpected keyword argument {unknown[0]!r} (unknown "
+            f"option(s) {', '.join(unknown)}); valid options: {', '.join(sorted(names))}"
         )
     for key in ("vehicle", "reward"):
         if isinstance(kwargs.get(key), dict):

@@ -202,5 +202,5 @@ def test_nested_option_typos_list_the_valid_fields() -> None:
         RoadRideEnv(reward={"comfrt": 1.0})
     with pytest.raises(TypeError, match=r"unknown vehicle field\(s\) 'mass'.*sprung_mass"):
         make_config(vehicle={"mass": 2000.0})
-    with pytest.raises(TypeError, match="unknown RoadRide-v0 option.*preview_point;"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'preview_point'.*valid options"):
         make_config(preview_point=3)
