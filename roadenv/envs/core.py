@@ -6,7 +6,9 @@ env (B = 1), the Gymnasium vector env and the SB3 VecEnv are thin adapters over 
 so there is exactly one implementation of the physics, the reward and the
 observation. The equations of motion are those of :mod:`roadenv.vehicle.core`
 (called from the kernel, not copied); the comfort filter is
-:func:`roadenv.comfort.streaming.sos_filter_sample`.
+:func:`roadenv.comfort.streaming.sos_filter_sample`, the road under the wheels
+:mod:`roadenv.road.lookup`, the damper command map :mod:`roadenv.vehicle.damper` and
+the static start :func:`roadenv.vehicle.model.static_road_gain`.
 
 Randomness: each episode draws its road class, speed, payload, sensor-noise seed and
 road (in that order) from the generator of its own env slot, so env ``i`` of a
@@ -24,13 +26,17 @@ from collections.abc import Sequence
 import numba as nb
 import numpy as np
 
+from roadenv._numba import serial_and_parallel
 from roadenv.comfort.iso2631 import weighting_sos
 from roadenv.comfort.streaming import sos_filter_sample
 from roadenv.envs.config import RideConfig
 from roadenv.road.generate import prepare_lr_synthesis
 from roadenv.road.iso8608 import RoadSpectrum
+from roadenv.road.lookup import track_at, wheel_heights
 from roadenv.vehicle import core as vc
-from roadenv.vehicle.model import stiffness_matrix
+from roadenv.vehicle import damper
+from roadenv.vehicle.damper import action_to_damping_kernel, normalised_damping_kernel
+from roadenv.vehicle.model import static_road_gain
 
 # --- reward terms and raw signals per env (columns of RideCore.terms) -----------------
 T_REWARD = 0  # the reward: minus the sum of the weighted terms below
@@ -137,31 +143,6 @@ _SENSOR_SCALE = np.array([s for _, _, s in SENSOR_CHANNELS])
 # Kernel
 # ======================================================================================
 @nb.njit(cache=True, inline="always")
-def _track_at(track, dx, x):  # type: ignore[no-untyped-def]
-    """Height of a periodic track (float32 samples every dx metres) at distance x."""
-    n = track.shape[0]
-    u = x / dx
-    k = math.floor(u)
-    f = u - k
-    i0 = int(k)
-    if i0 < 0 or i0 >= n:  # the rear wheels at the start, the preview near the end
-        i0 %= n
-    i1 = i0 + 1
-    if i1 == n:
-        i1 = 0
-    return (1.0 - f) * track[i0] + f * track[i1]
-
-
-@nb.njit(cache=True, inline="always")
-def _wheel_heights(road_b, dx, x_front, wheelbase, out):  # type: ignore[no-untyped-def]
-    """Road under FL, FR, RL, RR: the rear wheels see the front profile L metres back."""
-    out[0] = _track_at(road_b[0], dx, x_front)
-    out[1] = _track_at(road_b[1], dx, x_front)
-    out[2] = _track_at(road_b[0], dx, x_front - wheelbase)
-    out[3] = _track_at(road_b[1], dx, x_front - wheelbase)
-
-
-@nb.njit(cache=True, inline="always")
 def _gauss(noise, b):  # type: ignore[no-untyped-def]
     """A standard normal from the env's own xorshift64* stream (Box-Muller)."""
     s = noise[b]
@@ -182,13 +163,14 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
     """Write env b's observation from its state and the outputs row ``out[b]``."""
     o = obs[b]
     r = out[b]
-    span = k[C_CMAX] - k[C_CMIN]
+    cmin = k[C_CMIN]
+    cmax = k[C_CMAX]
     if k[C_OBS_FULL] != 0.0:
         for j in range(14):
             o[FULL_STATE + j] = state[b, j]
         for i in range(4):
             o[FULL_ROAD + i] = r[vc.OUT_ROAD + i]
-            o[FULL_DAMPING + i] = 2.0 * (c_act[b, i] - k[C_CMIN]) / span - 1.0 if span > 0 else 0.0
+            o[FULL_DAMPING + i] = normalised_damping_kernel(c_act[b, i], cmin, cmax)
         nsec = wk.shape[1]
         for j in range(nsec):
             o[FULL_FILTER + 2 * j] = wk[b, j, 0]
@@ -200,7 +182,7 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
             o[OBS_BODY_VEL + i] = r[vc.OUT_CORNER_VEL + i]
             o[OBS_DEFLECTION + i] = r[vc.OUT_DEFLECTION + i]
             o[OBS_DEFLECTION_RATE + i] = r[vc.OUT_DEFLECTION_RATE + i]
-            o[OBS_DAMPING + i] = 2.0 * (c_act[b, i] - k[C_CMIN]) / span - 1.0 if span > 0 else 0.0
+            o[OBS_DAMPING + i] = normalised_damping_kernel(c_act[b, i], cmin, cmax)
         o[OBS_PITCH_RATE] = state[b, vc.STATE_PITCH_RATE]
         o[OBS_ROLL_RATE] = state[b, vc.STATE_ROLL_RATE]
         sigma = k[C_NOISE]
@@ -214,12 +196,12 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
         step = k[C_PREVIEW_D] / n_prev
         for j in range(n_prev):
             xa = pos[b, 0] + (j + 1) * step
-            o[base + j] = _track_at(road[b, 0], k[C_DX], xa)
-            o[base + n_prev + j] = _track_at(road[b, 1], k[C_DX], xa)
+            o[base + j] = track_at(road[b, 0], k[C_DX], xa)
+            o[base + n_prev + j] = track_at(road[b, 1], k[C_DX], xa)
             if k[C_PREVIEW_REAR] != 0.0:
                 xr = xa - k[C_WHEELBASE]
-                o[base + 2 * n_prev + j] = _track_at(road[b, 0], k[C_DX], xr)
-                o[base + 3 * n_prev + j] = _track_at(road[b, 1], k[C_DX], xr)
+                o[base + 2 * n_prev + j] = track_at(road[b, 0], k[C_DX], xr)
+                o[base + 3 * n_prev + j] = track_at(road[b, 1], k[C_DX], xr)
 
 
 @nb.njit(cache=True, inline="always")
@@ -297,7 +279,7 @@ def _step_block(
     n_sub = int(k[C_NSUB])
     h = k[C_H]
     cmin = k[C_CMIN]
-    span = k[C_CMAX] - cmin
+    cmax = k[C_CMAX]
     dx = k[C_DX]
     wheelbase = k[C_WHEELBASE]
     b0 = blk * vc.BLOCK
@@ -307,15 +289,14 @@ def _step_block(
     for j in range(n):
         b = b0 + j
         for i in range(4):  # action in [-1, 1] (clipped) -> coefficient in [c_min, c_max]
-            ccb[i, j] = cmin + 0.5 * (min(max(action[b, i], -1.0), 1.0) + 1.0) * span
+            ccb[i, j] = action_to_damping_kernel(action[b, i], cmin, cmax)
         # Road under the wheels at every RK4 stage time; rear wheels one wheelbase back.
         v = pos[b, 1]
         for s in range(2 * n_sub + 1):
             xs = pos[b, 0] + 0.5 * s * h * v
-            rb[s, 0, j] = _track_at(road[b, 0], dx, xs)
-            rb[s, 1, j] = _track_at(road[b, 1], dx, xs)
-            rb[s, 2, j] = _track_at(road[b, 0], dx, xs - wheelbase)
-            rb[s, 3, j] = _track_at(road[b, 1], dx, xs - wheelbase)
+            rb[s, 0, j], rb[s, 1, j], rb[s, 2, j], rb[s, 3, j] = wheel_heights(
+                road[b], dx, xs, wheelbase
+            )
     vc.advance_block(xb, cb, pb, opts, ccb, rb, h, n_sub, w, ob, n)
     vc.store_block(state, c_act, out, b0, n, xb, cb, ob)
     for j in range(n):
@@ -342,90 +323,21 @@ def _step_block(
         )
 
 
-@nb.njit(cache=True)
-def _step_serial(
-    state,
-    c_act,
-    pos,
-    wk,
-    cnt,
-    params,
-    opts,
-    k,
-    sos,
-    road,
-    action,
-    out,
-    obs,
-    terms,
-    flags,
-    noise,
-    scale,
-):  # type: ignore[no-untyped-def]
-    for blk in range((state.shape[0] + vc.BLOCK - 1) // vc.BLOCK):
-        _step_block(
-            blk,
-            state,
-            c_act,
-            pos,
-            wk,
-            cnt,
-            params,
-            opts,
-            k,
-            sos,
-            road,
-            action,
-            out,
-            obs,
-            terms,
-            flags,
-            noise,
-            scale,
-        )
-
-
-@nb.njit(cache=True, parallel=True)
-def _step_parallel(
-    state,
-    c_act,
-    pos,
-    wk,
-    cnt,
-    params,
-    opts,
-    k,
-    sos,
-    road,
-    action,
-    out,
-    obs,
-    terms,
-    flags,
-    noise,
-    scale,
-):  # type: ignore[no-untyped-def]
+def _step_blocks(
+    state, c_act, pos, wk, cnt, params, opts, k, sos, road, action, out, obs, terms, flags,
+    noise, scale,
+):  # type: ignore[no-untyped-def]  # fmt: skip
+    """One control step of every env: the loop over blocks, compiled twice below."""
     for blk in nb.prange((state.shape[0] + vc.BLOCK - 1) // vc.BLOCK):
         _step_block(
-            blk,
-            state,
-            c_act,
-            pos,
-            wk,
-            cnt,
-            params,
-            opts,
-            k,
-            sos,
-            road,
-            action,
-            out,
-            obs,
-            terms,
-            flags,
-            noise,
-            scale,
-        )
+            blk, state, c_act, pos, wk, cnt, params, opts, k, sos, road, action, out, obs,
+            terms, flags, noise, scale,
+        )  # fmt: skip
+
+
+#: The step of small batches (one thread) and of batches of at least
+#: ``vc.PARALLEL_MIN_BATCH`` envs (numba threads over the blocks), from one source.
+_step_serial, _step_parallel = serial_and_parallel(_step_blocks)
 
 
 @nb.njit(cache=True)
@@ -435,11 +347,12 @@ def _reset_observe(
     """Place each car of ``idx`` in static equilibrium on its road and observe it.
 
     The static deflection under road offsets z_r is q = K^-1 [0; K_t] z_r
-    (``static_gain``, independent of the payload); the car starts at rest.
+    (``static_gain`` of :func:`roadenv.vehicle.model.static_road_gain`, independent of
+    the payload); the car starts at rest.
     """
     zr = np.empty(4)
     for b in idx:
-        _wheel_heights(road[b], k[C_DX], pos[b, 0], k[C_WHEELBASE], zr)
+        zr[0], zr[1], zr[2], zr[3] = wheel_heights(road[b], k[C_DX], pos[b, 0], k[C_WHEELBASE])
         for j in range(7):
             acc = 0.0
             for i in range(4):
@@ -484,9 +397,7 @@ class RideCore:
         self._k = self._constants()
         self._scale = _SENSOR_SCALE.copy()
         # Static deflection under road offsets: q = K^-1 [0; K_t] z_road (any payload).
-        kt = np.zeros((7, 4))
-        kt[3:, :] = np.diag(cfg.vehicle.tyre_stiffness)
-        self._static_gain = np.linalg.solve(stiffness_matrix(cfg.vehicle), kt)
+        self._static_gain = static_road_gain(cfg.vehicle)
         self._synthesis = [
             prepare_lr_synthesis(
                 RoadSpectrum.from_class(c),
@@ -630,17 +541,16 @@ class RideCore:
         return self.c_act
 
     def action_to_damping(self, action: np.ndarray) -> np.ndarray:
-        """The coefficient [N s/m] a normalised action in [-1, 1] commands."""
+        """The coefficient [N s/m] a normalised action in [-1, 1] commands (clipped to the
+        box): :func:`roadenv.vehicle.damper.action_to_damping` for this config's car."""
         v = self.config.vehicle
-        return v.c_min + 0.5 * (np.clip(action, -1.0, 1.0) + 1.0) * (v.c_max - v.c_min)
+        return damper.action_to_damping(np.asarray(action), v.c_min, v.c_max)
 
     def damping_to_action(self, damping: np.ndarray) -> np.ndarray:
-        """The normalised action that commands ``damping`` [N s/m] (clipped to the range)."""
+        """The normalised action that commands ``damping`` [N s/m] (clipped to the box):
+        :func:`roadenv.vehicle.damper.damping_to_action` for this config's car."""
         v = self.config.vehicle
-        span = v.c_max - v.c_min
-        if span <= 0:
-            return np.zeros_like(np.asarray(damping, dtype=float))
-        return np.clip(2.0 * (np.asarray(damping, dtype=float) - v.c_min) / span - 1.0, -1.0, 1.0)
+        return damper.damping_to_action(np.asarray(damping, dtype=float), v.c_min, v.c_max)
 
 
 def _road_samples(length: float, dx: float) -> int:

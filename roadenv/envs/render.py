@@ -10,6 +10,7 @@ import numpy as np
 
 from roadenv.envs import core as ec
 from roadenv.envs.config import RideConfig
+from roadenv.road.lookup import track_profile
 from roadenv.vehicle import core as vc
 
 VERTICAL_GAIN = 10.0  # drawn heights are this many times the real ones
@@ -42,19 +43,13 @@ class RideRenderer:
         a = veh.half_track
         s = core.state[b]
         out = core.out[b]
-        road = core.road[b].astype(np.float64)
-        dx = cfg.road_dx
-        n = road.shape[1]
-
-        def track(side: int, x: np.ndarray) -> np.ndarray:
-            grid = np.arange(n + 1) * dx
-            return np.interp(np.mod(x, n * dx), grid, np.append(road[side], road[side, 0]))
+        road = core.road[b]
 
         # Side view (left side): road, wheels, body.
         ax = self.ax_side
         ax.clear()
         xs = np.linspace(x_front - WINDOW_M + 3.0, x_front + 3.0, 400)
-        ax.plot(xs - x_front, g * track(0, xs), color="0.3", lw=1.5)
+        ax.plot(xs - x_front, g * track_profile(road[0], cfg.road_dx, xs), color="0.3", lw=1.5)
         wheel_x = np.array([0.0, -(lf + lr)])
         wheel_z = g * s[[vc.STATE_WHEEL, vc.STATE_WHEEL + 2]] + 0.33
         for wx, wz in zip(wheel_x, wheel_z, strict=True):

@@ -38,6 +38,7 @@ from collections.abc import Sequence
 import numba as nb
 import numpy as np
 
+from roadenv._numba import serial_and_parallel
 from roadenv.vehicle.params import ModelOptions, VehicleParams
 
 N_STATE = 14
@@ -325,16 +326,13 @@ def _advance_range(state, c_act, params, o, c_cmd, road, h, n_sub, out, blk):  #
     store_block(state, c_act, out, b0, n, xb, cb, ob)
 
 
-@nb.njit(cache=True)
-def _advance_serial(state, c_act, params, o, c_cmd, road, h, n_sub, out):  # type: ignore[no-untyped-def]
-    for blk in range((state.shape[0] + BLOCK - 1) // BLOCK):
-        _advance_range(state, c_act, params, o, c_cmd, road, h, n_sub, out, blk)
-
-
-@nb.njit(cache=True, parallel=True)
-def _advance_parallel(state, c_act, params, o, c_cmd, road, h, n_sub, out):  # type: ignore[no-untyped-def]
+def _advance_blocks(state, c_act, params, o, c_cmd, road, h, n_sub, out):  # type: ignore[no-untyped-def]
+    """Every block of the batch; compiled serially and threaded by ``serial_and_parallel``."""
     for blk in nb.prange((state.shape[0] + BLOCK - 1) // BLOCK):
         _advance_range(state, c_act, params, o, c_cmd, road, h, n_sub, out, blk)
+
+
+_advance_serial, _advance_parallel = serial_and_parallel(_advance_blocks)
 
 
 #: Batches at least this large are spread over threads.

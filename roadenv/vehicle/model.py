@@ -56,6 +56,20 @@ def stiffness_matrix(p: VehicleParams) -> np.ndarray:
     return _strut_matrix(p, p.spring_stiffness, p.tyre_stiffness)
 
 
+def static_road_gain(p: VehicleParams) -> np.ndarray:
+    """G (7, 4): the static equilibrium ``q = G z_road`` on road heights z_road (FL..RR) [m].
+
+    With every rate and acceleration zero, eq. (22) reduces to ``K q = [0; K_t] z_road``
+    (gravity is balanced at q = 0, the state being measured from static equilibrium),
+    so ``G = K^-1 [0; K_t]``: the first three rows are the body's heave, pitch and roll,
+    the last four the wheels. It holds for the linear tyre and away from the bump
+    stops, and does not depend on the masses (a payload leaves it unchanged).
+    """
+    kt = np.zeros((7, 4))
+    kt[3:, :] = np.diag(p.tyre_stiffness)
+    return np.linalg.solve(stiffness_matrix(p), kt)
+
+
 def damping_matrix(p: VehicleParams, damping: np.ndarray | None = None) -> np.ndarray:
     """C (7, 7) for damper coefficients per corner (default: nominal passive)."""
     c = p.passive_damping if damping is None else _corner_values("damping", damping)

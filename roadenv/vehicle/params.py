@@ -66,9 +66,10 @@ class VehicleParams:
                 check_nonnegative(name, value)
             else:
                 check_positive(name, value)
-        if self.c_min > self.c_max:
+        if self.c_min >= self.c_max:  # the action map divides by c_max - c_min
             raise ValueError(
-                f"c_min must be <= c_max, got c_min={self.c_min:g} > c_max={self.c_max:g} N s/m"
+                f"c_min must be < c_max (a semi-active range of non-zero width), got "
+                f"c_min={self.c_min:g} >= c_max={self.c_max:g} N s/m"
             )
 
     # --- derived geometry -------------------------------------------------------------

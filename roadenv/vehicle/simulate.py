@@ -178,15 +178,15 @@ def _check_profile(profile: Any) -> tuple[NDArray[np.float64], NDArray[np.float6
 def equilibrium_state(params: VehicleParams, road_heights: ArrayLike) -> NDArray[np.float64]:
     """Static equilibrium (14,) of the linear car standing on road heights (4,) [m].
 
-    Solves ``K q = [0, 0, 0, k_t z_road]`` (eq. 22 with all rates zero): starting a
-    simulation here avoids the step input a non-zero initial road height would give.
+    ``q = K^-1 [0; K_t] z_road`` (eq. 22 with all rates zero,
+    :func:`roadenv.vehicle.model.static_road_gain`): starting a simulation here avoids
+    the step input a non-zero initial road height would give.
     """
     z = check_finite_array("road_heights", road_heights)
     if z.shape != (4,):
         raise ValueError(f"road_heights must be four values, got shape {z.shape}")
-    rhs = np.concatenate([np.zeros(3), params.tyre_stiffness * z])
     x = np.zeros(core.N_STATE)
-    x[:7] = np.linalg.solve(model.stiffness_matrix(params), rhs)
+    x[:7] = model.static_road_gain(params) @ z
     return x
 
 

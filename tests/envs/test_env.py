@@ -421,6 +421,7 @@ def test_env_road_under_wheels_matches_four_wheel_road() -> None:
 
 
 def test_env_step_equals_vehicle_core_advance() -> None:
+    from roadenv.road.lookup import track_at
     from roadenv.vehicle import core as vc
 
     env = RoadRideEnv(damper_lag=0.015)
@@ -436,12 +437,12 @@ def test_env_step_equals_vehicle_core_advance() -> None:
         for s in range(2 * n_sub + 1):
             core_x = pos + 0.5 * s * h * v
             stages[s] = [
-                ec._track_at(core.road[0, 0], env.config.road_dx, core_x),
-                ec._track_at(core.road[0, 1], env.config.road_dx, core_x),
-                ec._track_at(
+                track_at(core.road[0, 0], env.config.road_dx, core_x),
+                track_at(core.road[0, 1], env.config.road_dx, core_x),
+                track_at(
                     core.road[0, 0], env.config.road_dx, core_x - env.config.vehicle.wheelbase
                 ),
-                ec._track_at(
+                track_at(
                     core.road[0, 1], env.config.road_dx, core_x - env.config.vehicle.wheelbase
                 ),
             ]

@@ -31,12 +31,15 @@ def test_non_positive_masses_stiffnesses_inertias_and_lengths_are_rejected(
 def test_negative_damping_is_rejected(field: str) -> None:
     with pytest.raises(ValueError, match=field):
         VehicleParams(**{field: -1.0})
-    VehicleParams(**{field: 0.0, "c_min": 0.0})  # zero is allowed
+    if field != "c_max":  # zero is allowed (c_max > c_min >= 0 cannot be)
+        VehicleParams(**{field: 0.0, "c_min": 0.0})
 
 
-def test_c_min_above_c_max_is_rejected() -> None:
-    with pytest.raises(ValueError, match="c_min"):
-        VehicleParams(c_min=3000.0, c_max=2000.0)
+@pytest.mark.parametrize(("c_min", "c_max"), [(3000.0, 2000.0), (2000.0, 2000.0), (0.0, 0.0)])
+def test_c_max_not_above_c_min_is_rejected(c_min: float, c_max: float) -> None:
+    # The action map divides by c_max - c_min: an empty semi-active range is refused.
+    with pytest.raises(ValueError, match="c_min must be < c_max"):
+        VehicleParams(c_min=c_min, c_max=c_max)
 
 
 def test_a_typo_is_a_type_error() -> None:
