@@ -16,7 +16,7 @@ control rate; a tuple of names gives Table 1's car and the default reward.
 
 A controller computes four damper coefficients [N s/m] (FL, FR, RL, RR) from a batch
 of observations; :class:`Controller` turns them into RoadRide-v0 actions with the
-vehicle layer's map (:func:`roadenv.vehicle.damping_to_action`), so any controller can
+vehicle layer's map (:func:`roadenv.vehicle.damper.damping_to_action`), so any controller can
 be handed to ``stable_baselines3.common.evaluation.evaluate_policy`` or to
 :func:`roadenv.evaluation.evaluate`.
 """

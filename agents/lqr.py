@@ -37,7 +37,7 @@ from agents.base import Controller, LayoutSource, clipped_ratio, corner_channels
 from roadenv._validation import check_nonnegative, check_positive
 from roadenv.envs.config import RewardWeights
 from roadenv.envs.observation import STATE_NAMES
-from roadenv.vehicle.model import corner_matrix, mass_matrix, state_space, stiffness_matrix
+from roadenv.vehicle.model import corner_matrix, mass_matrix, state_space, static_road_gain
 from roadenv.vehicle.params import VehicleParams
 
 #: Force scale of the control weight [N].
@@ -113,9 +113,7 @@ def design_lqr(
     a = state_space(p, damping=np.zeros(4)).A
     b = np.zeros((14, 4))
     b[7:, :] = minv @ b_f
-    kt = np.zeros((7, 4))
-    kt[3:, :] = np.diag(p.tyre_stiffness)
-    g = np.linalg.solve(stiffness_matrix(p), kt)
+    g = static_road_gain(p)
     e = np.zeros((14, 4))
     e[:7, :] = -g
     # Cost outputs y = Cy x + Dy F with weights W.
