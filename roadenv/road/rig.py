@@ -16,12 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from roadenv._validation import check_choice, check_finite_array
-from roadenv.road import WHEELS
+from roadenv._validation import check_choice
+from roadenv.road.profile import WHEELS, TimeSeries, check_wheel_inputs
 
 
 @dataclass(frozen=True, eq=False)
-class RigInput:
+class RigInput(TimeSeries):
     """Wheel heights of a four-poster rig against time.
 
     Attributes:
@@ -33,34 +33,10 @@ class RigInput:
     heights: NDArray[np.float64]
 
     def __post_init__(self) -> None:
-        t = check_finite_array("t", self.t).copy()
-        h = check_finite_array("heights", self.heights).copy()
-        if t.ndim != 1 or t.size < 2:
-            raise ValueError(f"t must be a 1-D array of >= 2 samples, got shape {t.shape}")
-        if not np.all(np.diff(t) > 0):
-            raise ValueError("t must be strictly increasing")
-        if h.shape != (4, t.size):
-            raise ValueError(
-                f"heights must have shape (4, {t.size}) (FL, FR, RL, RR), got {h.shape}"
-            )
-        for name, value in (("t", t), ("heights", h)):
+        t, h = check_wheel_inputs(self.t, self.heights)
+        for name, value in (("t", t.copy()), ("heights", h.copy())):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
-
-    @property
-    def n_samples(self) -> int:
-        """Number of time samples."""
-        return int(self.t.size)
-
-    @property
-    def fs(self) -> float:
-        """Sampling frequency [Hz] (from the mean step)."""
-        return float((self.t.size - 1) / (self.t[-1] - self.t[0]))
-
-    @property
-    def duration(self) -> float:
-        """t[-1] - t[0] [s]."""
-        return float(self.t[-1] - self.t[0])
 
     def wheel(self, name: str) -> NDArray[np.float64]:
         """Height under wheel ``name`` (FL, FR, RL, RR) [m]."""
