@@ -27,6 +27,7 @@ from roadenv.rundir import (
     MODEL_ZIP,
     VECNORMALIZE,
     RunDirError,
+    frame_stack_of,
     normalises_observations,
     read_run_config,
 )
@@ -44,6 +45,11 @@ class SB3Policy:
         model: the loaded SB3 model.
         vecnormalize: the unpickled ``VecNormalize`` (statistics only) or None.
         path: the run directory.
+        frame_stack: the number of (normalised) observations the model sees at once,
+            oldest first, as SB3's ``VecFrameStack`` stacks them in training: a fresh
+            episode starts from zeros. With more than one, ``predict`` keeps the stack
+            of each env of the batch in SB3's ``state`` (pass back the returned state
+            and ``episode_start``, as ``evaluate_policy`` and the harness do).
     """
 
     def __init__(
@@ -53,8 +59,12 @@ class SB3Policy:
         vecnormalize: Any = None,
         name: str = "policy",
         path: Path | None = None,
+        frame_stack: int = 1,
     ) -> None:
         cfg = make_config(**env_kwargs)
+        if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
+            raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
+        self.frame_stack = frame_stack
         self.model = model
         self.train_env_kwargs = dict(env_kwargs)
         self.observation_names = observation_names(cfg)
@@ -112,13 +122,36 @@ class SB3Policy:
                 f"{len(self.observation_names)} channels (env options {self.env_options}); "
                 f"got shape {np.shape(observation)}"
             )
-        actions, state = self.model.predict(
-            self.normalize(observation),
-            state=state,
-            episode_start=episode_start,
-            deterministic=deterministic,
-        )
+        obs = self.normalize(observation)
+        if self.frame_stack > 1:
+            obs, state = self.stack(obs, state, episode_start)
+            actions, _ = self.model.predict(obs, deterministic=deterministic)
+        else:
+            actions, state = self.model.predict(
+                obs, state=state, episode_start=episode_start, deterministic=deterministic
+            )
         return np.clip(np.asarray(actions, dtype=np.float32), -1.0, 1.0), state
+
+    def stack(
+        self, obs: np.ndarray, stacked: np.ndarray | None, episode_start: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The frame stack after ``obs``: (observation for the model, new stack).
+
+        SB3's ``VecFrameStack`` rule: the stack rolls by one frame and the newest goes
+        last; an env whose episode starts (or with no stack yet) restarts from zeros.
+        """
+        single = obs.ndim == 1
+        batch = obs[None, :] if single else obs
+        n, d = batch.shape
+        width = d * self.frame_stack
+        if stacked is None or np.shape(stacked) != (n, width):
+            new = np.zeros((n, width), dtype=np.float32)
+        else:
+            new = np.roll(np.asarray(stacked, dtype=np.float32), -d, axis=1)
+            if episode_start is not None:
+                new[np.asarray(episode_start, dtype=bool).reshape(n)] = 0.0
+        new[:, -d:] = batch
+        return (new[0] if single else new), new
 
     def __repr__(self) -> str:
         return f"SB3Policy({self.name!r}, path={str(self.path)!r})"
@@ -192,11 +225,12 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
             f"{type(exc).__name__}: {exc}"
         ) from exc
     layout = observation_names(make_config(**cfg["env_kwargs"]))
+    frame_stack = frame_stack_of(cfg)
     trained = getattr(getattr(model, "observation_space", None), "shape", None)
-    if trained is not None and tuple(trained) != (len(layout),):
+    if trained is not None and tuple(trained) != (len(layout) * frame_stack,):
         raise RunDirError(
             f"{model_path}: the model observes shape {tuple(trained)}, but the env options in "
-            f"config.json give {len(layout)} channels"
+            f"config.json give {len(layout)} channels (frame_stack {frame_stack})"
         )
     vecnormalize = None
     vn_path = run_dir / VECNORMALIZE
@@ -215,4 +249,5 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
         vecnormalize=vecnormalize,
         name=name if name is not None else run_dir.name,
         path=run_dir,
+        frame_stack=frame_stack,
     )

@@ -53,3 +53,13 @@ def normalises_observations(doc: dict[str, Any]) -> bool:
     """Whether the run trained on VecNormalize-d observations (``hyperparameters.normalize``)."""
     norm = (doc.get("hyperparameters") or {}).get("normalize") or {}
     return bool(norm.get("norm_obs", False)) if isinstance(norm, dict) else False
+
+
+def frame_stack_of(doc: dict[str, Any]) -> int:
+    """How many observations the run's policy sees at once (``hyperparameters.frame_stack``)."""
+    value = (doc.get("hyperparameters") or {}).get("frame_stack", 1)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise RunDirError(
+            f"config.json: hyperparameters.frame_stack must be an integer >= 1, got {value!r}"
+        )
+    return value

@@ -31,6 +31,10 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
         check_positive(name, getattr(preset, name))
     check_choice("lr_schedule", preset.lr_schedule, LR_SCHEDULES)
     check_choice("activation", preset.activation, ACTIVATIONS)
+    if isinstance(preset.frame_stack, bool) or not isinstance(preset.frame_stack, int):
+        raise ValueError(f"frame_stack must be an integer in [1, 64], got {preset.frame_stack!r}")
+    if not 1 <= preset.frame_stack <= 64:
+        raise ValueError(f"frame_stack must be an integer in [1, 64], got {preset.frame_stack!r}")
     if not 0.0 < preset.gamma <= 1.0:
         raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
 
@@ -80,6 +84,9 @@ class PPOPreset:
     use_sde: bool = False  # generalised state-dependent exploration
     sde_sample_freq: int = -1
     normalize: NormalizePreset = NormalizePreset()
+    # The policy sees its last frame_stack (normalised) observations, oldest first
+    # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
+    frame_stack: int = 1
 
     @property
     def algo(self) -> str:
@@ -145,6 +152,9 @@ class SACPreset:
     use_sde: bool = False
     sde_sample_freq: int = -1
     normalize: NormalizePreset = NormalizePreset()
+    # The policy sees its last frame_stack (normalised) observations, oldest first
+    # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
+    frame_stack: int = 1
 
     @property
     def algo(self) -> str:

@@ -161,6 +161,20 @@ def make_training_env(config: TrainConfig) -> Any:
     )
 
 
+def with_frame_stack(venv: Any, config: TrainConfig) -> Any:
+    """``venv`` in SB3's ``VecFrameStack`` when the preset stacks frames, else ``venv``.
+
+    The stack sits outside VecNormalize, so the policy stacks normalised observations
+    (as :class:`agents.SB3Policy` does when it drives an env).
+    """
+    n = config.preset.frame_stack
+    if n == 1:
+        return venv
+    from stable_baselines3.common.vec_env import VecFrameStack
+
+    return VecFrameStack(venv, n_stack=n)
+
+
 def make_model(
     config: TrainConfig, venv: Any, tensorboard_log: str | None = None, verbose: int = 0
 ) -> Any:
@@ -283,7 +297,13 @@ def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
     env = env_for(episodes, config.env_kwargs)
 
     def evaluate(model: Any) -> dict[str, float]:
-        policy = SB3Policy(model, env_kwargs=config.env_kwargs, vecnormalize=venv, name="val")
+        policy = SB3Policy(
+            model,
+            env_kwargs=config.env_kwargs,
+            vecnormalize=venv,
+            name="val",
+            frame_stack=config.preset.frame_stack,
+        )
         r = rollout(policy, env, VALIDATION_SEED, record=False)
         return {
             k: float(np.mean(r.metrics[k]))
@@ -364,7 +384,11 @@ def train(
         venv.training = True
         try:
             model = cls.load(
-                str(ckpt.model), env=venv, device="cpu", tensorboard_log=tb, verbose=options.verbose
+                str(ckpt.model),
+                env=with_frame_stack(venv, config),
+                device="cpu",
+                tensorboard_log=tb,
+                verbose=options.verbose,
             )
         except Exception as exc:
             raise ck.CheckpointError(
@@ -415,7 +439,9 @@ def train(
         )
         atomic_write_text(run / COMMAND_TXT, _command_line(command) + "\n")
         venv = make_training_env(config)
-        model = make_model(config, venv, tensorboard_log=tb, verbose=options.verbose)
+        model = make_model(
+            config, with_frame_stack(venv, config), tensorboard_log=tb, verbose=options.verbose
+        )
 
     start_steps = int(model.num_timesteps)
     remaining = config.timesteps - start_steps

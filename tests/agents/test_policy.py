@@ -179,3 +179,39 @@ def test_config_with_a_model_of_another_width_is_refused(tmp_path: Path) -> None
     (run / "config.json").write_text(json.dumps(doc))
     with pytest.raises(RunDirError, match=r"observes shape \(22,\).*28 channels"):
         load_policy(run)
+
+
+def test_frame_stack_acts_as_sb3s_vec_frame_stack() -> None:
+    """A policy trained on VecFrameStack(VecNormalize(env)) acts the same when SB3Policy
+    normalises and stacks the raw observations itself, across episode ends."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecFrameStack, VecNormalize
+
+    from agents.policy import SB3Policy
+    from roadenv.envs.sb3 import RoadRideSB3VecEnv
+
+    kw = {"episode_seconds": 0.3}  # 30-step episodes
+    venv = VecNormalize(RoadRideSB3VecEnv(2, **kw), norm_reward=False)
+    venv.reset()
+    for _ in range(20):
+        venv.step(np.zeros((2, 4), dtype=np.float32))
+    venv.training = False
+    stacked = VecFrameStack(venv, n_stack=3)
+    model = PPO("MlpPolicy", stacked, n_steps=8, batch_size=8, seed=0, device="cpu")
+    policy = SB3Policy(model, kw, vecnormalize=venv, frame_stack=3)
+    stacked.seed(5)
+    obs = stacked.reset()
+    raw = RoadRideSB3VecEnv(2, **kw)
+    raw.seed(5)
+    o = raw.reset()
+    state, start, ends = None, np.ones(2, dtype=bool), 0
+    for _ in range(70):
+        want, _ = model.predict(obs, deterministic=True)
+        got, state = policy.predict(o, state=state, episode_start=start)
+        np.testing.assert_allclose(got, np.clip(want, -1, 1), rtol=1e-5, atol=1e-6)
+        obs, _, _, _ = stacked.step(want)
+        o, _, start, _ = raw.step(got)
+        ends += int(start.sum())
+    assert ends >= 4  # both envs crossed two episode ends
+    with pytest.raises(ValueError, match="frame_stack must be an integer >= 1"):
+        SB3Policy(model, kw, frame_stack=0)
