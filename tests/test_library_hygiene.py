@@ -65,3 +65,21 @@ def test_atomic_write_leaves_the_umask_alone(tmp_path) -> None:
         assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o640
     finally:
         os.umask(old)
+
+
+def test_re_raised_exceptions_keep_their_cause() -> None:
+    """No ``raise ... from None`` in the library: a wrapped error keeps its cause."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    offenders = []
+    for path in sorted([*root.glob("roadenv/**/*.py"), *root.glob("agents/**/*.py")]):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (
+                isinstance(node, ast.Raise)
+                and isinstance(node.cause, ast.Constant)
+                and node.cause.value is None
+            ):
+                offenders.append(f"{path.relative_to(root)}:{node.lineno}")
+    assert not offenders, offenders
