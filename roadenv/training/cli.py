@@ -71,6 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="run seed (default 0); training roads 1,000,000 + 1,000 * seed + i",
     )
     g.add_argument(
+        "--seeds",
+        default=None,
+        metavar="S0,S1,...",
+        help="train one run per seed, each in RUN_DIR/seed<S> (default RUN_DIR "
+        "runs/PRESET-seeds); the same command again resumes the unfinished ones",
+    )
+    g.add_argument(
         "--road-class",
         default=None,
         help="ISO 8608 class, or a comma-separated set to draw from (B,C,D)",
@@ -86,7 +93,11 @@ def build_parser() -> argparse.ArgumentParser:
         "sensor_noise=0.1, payload_kg=0,300, vehicle.c_max=4000",
     )
     r = p.add_argument_group("run directory")
-    r.add_argument("--run-dir", default=None, help="run directory (default runs/PRESET-seedSEED)")
+    r.add_argument(
+        "--run-dir",
+        default=None,
+        help="run directory (default runs/PRESET-seedSEED; with --seeds, their parent)",
+    )
     r.add_argument(
         "--resume",
         default=None,
@@ -280,14 +291,87 @@ def _reward_label(custom: Any) -> str:
     return "training reward per step (" + ", ".join(f"{k} {v}" for k, v in items) + ")"
 
 
+def parse_seeds(text: str) -> list[int]:
+    """``"0,1,2"`` -> [0, 1, 2]: distinct integers in [0, MAX_SEED) (ValueError otherwise)."""
+    from roadenv.training.config import MAX_SEED
+
+    seeds: list[int] = []
+    for part in str(text).split(","):
+        item = part.strip()
+        if not item:
+            continue
+        try:
+            seed = int(item)
+        except ValueError as exc:
+            raise ValueError(f"--seeds must be integers separated by commas, got {item!r}") from exc
+        if not 0 <= seed < MAX_SEED:
+            raise ValueError(f"--seeds: each seed must be in [0, {MAX_SEED}), got {seed}")
+        if seed in seeds:
+            raise ValueError(f"--seeds: seed {seed} is given twice")
+        seeds.append(seed)
+    if not seeds:
+        raise ValueError("--seeds must name at least one seed")
+    return seeds
+
+
+def seed_run_dir(parent: Path, seed: int) -> Path:
+    """The run directory of ``seed`` in a multi-seed study."""
+    return parent / f"seed{seed}"
+
+
 def _main(args: argparse.Namespace, argv: list[str]) -> int:
+    if args.seeds is not None:
+        return _main_seeds(args, argv)
     config, options, run_dir, resume = resolve(args)
+    return _run(config, options, run_dir, resume, overwrite=args.overwrite, argv=argv)
+
+
+def _main_seeds(args: argparse.Namespace, argv: list[str]) -> int:
+    """One ordinary run per seed, in order; a seed whose run exists is resumed."""
+    import dataclasses
+
+    if args.seed is not None or args.resume is not None:
+        raise ValueError(
+            "--seeds trains (or resumes) one run per seed: give neither --seed nor --resume"
+        )
+    seeds = parse_seeds(args.seeds)
+    base, options, _, _ = resolve(argparse.Namespace(**{**vars(args), "seeds": None}))
+    parent = (
+        Path(args.run_dir)
+        if args.run_dir is not None
+        else DEFAULT_RUNS / f"{base.preset.name}-seeds"
+    )
+    configs = [dataclasses.replace(base, seed=s) for s in seeds]
+    for config in configs:  # every seed's directory is checked before any training
+        run_dir = seed_run_dir(parent, config.seed)
+        if (run_dir / "config.json").is_file() and not args.overwrite:
+            from roadenv.training.run import check_resume_config, read_saved_config
+
+            check_resume_config(run_dir, read_saved_config(run_dir)[0], config)
+    for i, config in enumerate(configs):
+        run_dir = seed_run_dir(parent, config.seed)
+        resume = (run_dir / "config.json").is_file() and not args.overwrite
+        print(f"seed {config.seed} ({i + 1} of {len(configs)}): {run_dir}")
+        code = _run(config, options, run_dir, resume, overwrite=args.overwrite, argv=argv)
+        if code != 0:
+            return code
+    return 0
+
+
+def _run(
+    config: TrainConfig,
+    options: RunOptions,
+    run_dir: Path,
+    resume: bool,
+    *,
+    overwrite: bool,
+    argv: list[str],
+) -> int:
+    """Train one run, plot its learning curve, evaluate it and print the targets."""
     from roadenv.training.run import train
 
     command = shlex.join(["python", PROG, *argv])
-    result = train(
-        config, options, run_dir, resume=resume, overwrite=args.overwrite, command=command
-    )
+    result = train(config, options, run_dir, resume=resume, overwrite=overwrite, command=command)
     if not result.completed:
         return 128 + int(result.interrupted or 0)
     if result.session_timesteps == 0:  # a complete run resumed: nothing changed

@@ -33,6 +33,7 @@ from roadenv.training.presets import (
     DEFAULT_PRESET,
     Preset,
     get_preset,
+    merge_env_kwargs,
     preset_from_dict,
     preset_to_dict,
 )
@@ -284,7 +285,8 @@ def make_train_config(
     """A TrainConfig from an algorithm and/or a preset name, defaults from the preset.
 
     ``algo`` defaults to the preset's, ``preset`` to :data:`DEFAULT_PRESET` of the algo
-    (``ppo`` if neither is given); ``timesteps`` and ``n_envs`` to the preset's.
+    (``ppo`` if neither is given); ``timesteps`` and ``n_envs`` to the preset's. The env
+    options are the preset's recipe (``preset.env``) with ``env_kwargs`` over them.
     """
     if algo is not None and algo not in ALGOS:
         raise ValueError(f"--algo must be one of {', '.join(ALGOS)}, got {algo!r}")
@@ -298,7 +300,7 @@ def make_train_config(
     return TrainConfig(
         algo=algo,
         preset=p,
-        env_kwargs=dict(env_kwargs or {}),
+        env_kwargs=merge_env_kwargs(p.env, dict(env_kwargs or {})),
         seed=seed,
         timesteps=int(timesteps if timesteps is not None else p.timesteps),
         n_envs=int(n_envs if n_envs is not None else p.n_envs),

@@ -87,6 +87,9 @@ class PPOPreset:
     # The policy sees its last frame_stack (normalised) observations, oldest first
     # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
     frame_stack: int = 1
+    # RoadRide-v0 options of the recipe (observation, reward weights): a run's env
+    # options are these with the explicit ones over them (:func:`merge_env_kwargs`).
+    env: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     @property
     def algo(self) -> str:
@@ -155,6 +158,9 @@ class SACPreset:
     # The policy sees its last frame_stack (normalised) observations, oldest first
     # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
     frame_stack: int = 1
+    # RoadRide-v0 options of the recipe (observation, reward weights): a run's env
+    # options are these with the explicit ones over them (:func:`merge_env_kwargs`).
+    env: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     @property
     def algo(self) -> str:
@@ -272,6 +278,10 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
     kw = dict(values)
     if "net_arch" in kw:
         kw["net_arch"] = tuple(int(x) for x in kw["net_arch"])
+    if "env" in kw and not isinstance(kw["env"], dict):
+        raise ValueError(
+            f"hyperparameter 'env' must be an object of RoadRide-v0 options, got {kw['env']!r}"
+        )
     if "normalize" in kw:
         norm = dict(kw["normalize"])
         norm_names = {f.name for f in dataclasses.fields(NormalizePreset)}
@@ -283,6 +293,19 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
         return cls(**kw)
     except TypeError as exc:
         raise ValueError(str(exc)) from exc
+
+
+def merge_env_kwargs(base: dict[str, Any], over: dict[str, Any] | None) -> dict[str, Any]:
+    """``base`` env options with ``over`` on top; the nested ``reward`` and ``vehicle``
+    options are merged field by field (``{"reward": {"tyre": 0.5}}`` keeps the recipe's
+    other reward weights)."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items()}
+    for key, value in (over or {}).items():
+        if key in ("reward", "vehicle") and isinstance(value, dict):
+            out[key] = {**dict(out.get(key) or {}), **value}
+        else:
+            out[key] = value
+    return out
 
 
 def _plain(v: Any) -> Any:

@@ -317,3 +317,30 @@ def test_bad_options_are_one_line_errors(tmp_path: Path) -> None:
         assert res.returncode == 2, args
         assert res.stderr.startswith("train.py: error:") and word in res.stderr, res.stderr
         assert not (tmp_path / "x").exists()
+
+
+def test_seeds_write_one_run_directory_per_seed_and_resume(tmp_path: Path) -> None:
+    parent = tmp_path / "study"
+    args = (
+        "--preset", "ppo-fast", "--timesteps", "512", "--n-envs", "2", "--seeds", "3,5",
+        "--run-dir", str(parent), "--eval-episodes", "0", "--no-progress",
+        "--env-kwarg", "episode_seconds=0.5",
+    )  # fmt: skip
+    proc = run_train(*args)
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in parent.iterdir()) == ["seed3", "seed5"]
+    for seed in (3, 5):
+        doc = json.loads((parent / f"seed{seed}" / "config.json").read_text())
+        assert doc["seed"] == seed and doc["timesteps"] == 512
+        assert doc["train_env_seed"] == 1_000_000 + 1_000 * seed
+        assert (parent / f"seed{seed}" / "model.zip").is_file()
+    weights = (parent / "seed3" / "model.zip").read_bytes()
+    # The same command again resumes: both runs are complete, nothing is retrained.
+    again = run_train(*args)
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.count("already complete") == 2
+    assert (parent / "seed3" / "model.zip").read_bytes() == weights
+    bad = run_train(*args[:-2], "--seed", "1")
+    assert bad.returncode == 2 and "give neither --seed nor --resume" in bad.stderr
+    dup = run_train("--seeds", "1,1", "--run-dir", str(tmp_path / "x"))
+    assert dup.returncode == 2 and "seed 1 is given twice" in dup.stderr
