@@ -32,6 +32,31 @@ from roadenv.rundir import (
     read_run_config,
 )
 
+#: algo name -> (module, class) of the model that loads it (TQC, CrossQ: sb3-contrib).
+ALGO_CLASSES: dict[str, tuple[str, str]] = {
+    "ppo": ("stable_baselines3", "PPO"),
+    "sac": ("stable_baselines3", "SAC"),
+    "tqc": ("sb3_contrib", "TQC"),
+    "crossq": ("sb3_contrib", "CrossQ"),
+}
+
+
+def algo_class(algo: str) -> Any:
+    """The SB3 (or sb3-contrib) class of ``algo`` (ValueError naming the valid ones).
+
+    Raises:
+        ImportError: sb3-contrib is not installed (``pip install -e ".[contrib]"``).
+    """
+    import importlib
+
+    if algo not in ALGO_CLASSES:
+        raise ValueError(f"algo must be one of {', '.join(ALGO_CLASSES)}, got {algo!r}")
+    module, name = ALGO_CLASSES[algo]
+    try:
+        return getattr(importlib.import_module(module), name)
+    except ImportError as exc:
+        raise ImportError(f'{algo} needs {module} (pip install -e ".[contrib]"): {exc}') from exc
+
 
 class SB3Policy:
     """An SB3 model with its observation normalisation, bound to its training layout.
@@ -214,9 +239,7 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
     """
     cfg = check_policy_path(path)
     run_dir, model_path = resolve_run(path)
-    from stable_baselines3 import PPO, SAC
-
-    cls = {"ppo": PPO, "sac": SAC}[cfg["algo"]]
+    cls = algo_class(cfg["algo"])
     try:
         model = cls.load(str(model_path), device=device)
     except Exception as exc:  # SB3 raises a variety of errors on a bad zip

@@ -16,7 +16,7 @@ MODEL_ZIP = "model.zip"
 VECNORMALIZE = "vecnormalize.pkl"
 COMMAND_TXT = "command.txt"
 #: The algorithms a run may name (the SB3 classes that load them: ``agents.policy``).
-ALGOS: tuple[str, ...] = ("ppo", "sac")
+ALGOS: tuple[str, ...] = ("ppo", "sac", "tqc", "crossq")
 
 
 class RunDirError(ValueError):

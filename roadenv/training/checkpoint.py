@@ -6,7 +6,7 @@ Layout inside a run directory::
         step_000100000/        one checkpoint (a directory, renamed into place)
             model.zip          the SB3 model
             vecnormalize.pkl   the VecNormalize statistics
-            replay_buffer.pkl  SAC only: the replay buffer
+            replay_buffer.pkl  off-policy algorithms (SAC, TQC, CrossQ) only: the replay buffer
             state.json         num_timesteps, config digest, SHA-256 of every file,
                                env and torch RNG states
         latest.json            {"checkpoint": "step_000100000", "num_timesteps": ...}

@@ -1,4 +1,4 @@
-"""Typed hyperparameter presets for PPO and SAC on RoadRide-v0.
+"""Typed hyperparameter presets for PPO, SAC, TQC and CrossQ on RoadRide-v0.
 
 A preset is a frozen dataclass; ``--preset NAME`` picks one from :data:`PRESETS` and
 nothing is ever parsed from a string into code. Variants are made with
@@ -203,7 +203,62 @@ class SACPreset:
         }
 
 
-Preset = PPOPreset | SACPreset
+@dataclass(frozen=True)
+class TQCPreset(SACPreset):
+    """TQC (sb3-contrib; Kuznetsov et al. 2020): SAC with distributional critics whose
+    top quantiles are dropped, against overestimation."""
+
+    n_quantiles: int = 25  # quantiles per critic
+    n_critics: int = 2
+    top_quantiles_to_drop_per_net: int = 2
+
+    @property
+    def algo(self) -> str:
+        return "tqc"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("n_quantiles", "n_critics"):
+            check_positive(name, getattr(self, name))
+        if not 0 <= self.top_quantiles_to_drop_per_net < self.n_quantiles:
+            raise ValueError(
+                "top_quantiles_to_drop_per_net must be in [0, n_quantiles), got "
+                f"{self.top_quantiles_to_drop_per_net!r}"
+            )
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``sb3_contrib.TQC`` (without env, seed, device)."""
+        kw = super().sb3_kwargs()
+        kw["top_quantiles_to_drop_per_net"] = self.top_quantiles_to_drop_per_net
+        kw["policy_kwargs"].update(n_quantiles=self.n_quantiles, n_critics=self.n_critics)
+        return kw
+
+
+@dataclass(frozen=True)
+class CrossQPreset(SACPreset):
+    """CrossQ (sb3-contrib; Bhatt et al. 2024): SAC without target networks, with batch
+    renormalisation in the critics and a delayed actor (``tau`` is unused)."""
+
+    learning_rate: float = 1e-3
+    policy_delay: int = 3  # critic updates per actor update
+
+    @property
+    def algo(self) -> str:
+        return "crossq"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_positive("policy_delay", self.policy_delay)
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ``sb3_contrib.CrossQ`` (without env, seed, device)."""
+        kw = super().sb3_kwargs()
+        del kw["tau"]  # no target networks
+        kw["policy_delay"] = self.policy_delay
+        return kw
+
+
+Preset = PPOPreset | SACPreset | TQCPreset | CrossQPreset
 
 _PRESET_LIST: tuple[Preset, ...] = (
     PPOPreset(
@@ -240,12 +295,25 @@ _PRESET_LIST: tuple[Preset, ...] = (
         learning_starts=2_000,
         net_arch=(64, 64),
     ),
+    TQCPreset(name="tqc-default", timesteps=100_000, n_envs=4),
+    TQCPreset(
+        name="tqc-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
+    ),
+    CrossQPreset(name="crossq-default", timesteps=100_000, n_envs=4),
+    CrossQPreset(
+        name="crossq-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
+    ),
 )
 
 #: Every preset by name.
 PRESETS: dict[str, Preset] = {p.name: p for p in _PRESET_LIST}
 #: The preset ``--algo`` picks when ``--preset`` is not given.
-DEFAULT_PRESET: dict[str, str] = {"ppo": "ppo-default", "sac": "sac-default"}
+DEFAULT_PRESET: dict[str, str] = {
+    "ppo": "ppo-default",
+    "sac": "sac-default",
+    "tqc": "tqc-default",
+    "crossq": "crossq-default",
+}
 #: The algorithms train.py trains.
 
 
@@ -267,7 +335,12 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
     Raises:
         ValueError: unknown algorithm, unknown or missing field, or a bad value.
     """
-    classes: dict[str, type[PPOPreset] | type[SACPreset]] = {"ppo": PPOPreset, "sac": SACPreset}
+    classes: dict[str, type[PPOPreset] | type[SACPreset]] = {
+        "ppo": PPOPreset,
+        "sac": SACPreset,
+        "tqc": TQCPreset,
+        "crossq": CrossQPreset,
+    }
     if algo not in classes:
         raise ValueError(f"algo must be one of {', '.join(classes)}, got {algo!r}")
     cls = classes[algo]

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.policy import algo_class
 from roadenv._io import atomic_path, atomic_write_text
 from roadenv.rundir import (
     COMMAND_TXT,
@@ -118,12 +119,6 @@ def setup_torch(seed: int | None = None) -> None:
         torch.manual_seed(seed)
 
 
-def _algo_class(algo: str) -> Any:
-    from stable_baselines3 import PPO, SAC
-
-    return {"ppo": PPO, "sac": SAC}[algo]
-
-
 def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None = None) -> Any:
     """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states."""
     from stable_baselines3.common.vec_env import VecMonitor
@@ -179,7 +174,7 @@ def make_model(
     config: TrainConfig, venv: Any, tensorboard_log: str | None = None, verbose: int = 0
 ) -> Any:
     """A fresh SB3 model of the config's algorithm and preset on ``venv``."""
-    cls = _algo_class(config.algo)
+    cls = algo_class(config.algo)
     return cls(
         "MlpPolicy",
         venv,
@@ -348,7 +343,7 @@ def train(
     run = Path(run_dir)
     setup_torch(config.seed)
     digest = config.digest()
-    cls = _algo_class(config.algo)
+    cls = algo_class(config.algo)
     tb = str(run / TENSORBOARD_DIR) if options.tensorboard else None
     wall_offset = 0.0
     best = -np.inf
@@ -477,7 +472,7 @@ def train(
             model,
             venv,
             config_digest=digest,
-            save_replay_buffer=config.algo == "sac",
+            save_replay_buffer=config.algo != "ppo",  # the off-policy algorithms
             extra_state={
                 "env_rng": env_rng_states(venv),
                 "elapsed_s": elapsed(),

@@ -344,3 +344,19 @@ def test_seeds_write_one_run_directory_per_seed_and_resume(tmp_path: Path) -> No
     assert bad.returncode == 2 and "give neither --seed nor --resume" in bad.stderr
     dup = run_train("--seeds", "1,1", "--run-dir", str(tmp_path / "x"))
     assert dup.returncode == 2 and "seed 1 is given twice" in dup.stderr
+
+
+@pytest.mark.parametrize("algo", ["tqc", "crossq"])
+def test_sb3_contrib_algorithms_train_save_and_load(tmp_path: Path, algo: str) -> None:
+    from agents import load_policy
+
+    config = make_train_config(
+        algo, f"{algo}-fast", timesteps=600, n_envs=2, env_kwargs={"episode_seconds": 0.5}
+    )
+    result = train(config, QUIET, tmp_path / algo, log=open(os.devnull, "w"))
+    assert result.completed and result.num_timesteps >= 600
+    policy = load_policy(tmp_path / algo)
+    assert type(policy.model).__name__ == {"tqc": "TQC", "crossq": "CrossQ"}[algo]
+    actions, _ = policy.predict(np.zeros((3, len(policy.observation_names)), dtype=np.float32))
+    assert actions.shape == (3, 4)
+    assert (latest_checkpoint(tmp_path / algo).path / "replay_buffer.pkl").is_file()
