@@ -33,6 +33,8 @@ VALIDATION_FIELDS = (
     "tire_force_rms",
     "bump_contacts",
     "terminated",
+    "comfort_pct",
+    "tyre_pct",
     "wall_s",
 )
 

@@ -285,11 +285,20 @@ def _save_best(run_dir: Path, model: Any, venv: Any) -> None:
 
 
 def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
-    """``evaluate(model)``: deterministic episodes on the validation roads (fixed seeds)."""
+    """``evaluate(model)``: deterministic episodes on the validation roads (fixed seeds).
+
+    Besides the means of :data:`VALIDATION_METRICS`, it gives ``comfort_pct`` and
+    ``tyre_pct``: the Wk-weighted RMS body acceleration and the RMS dynamic tyre force
+    against nominal passive dampers on the same roads [%] (the targets' measures).
+    """
+    from agents import make_agent
     from agents.policy import SB3Policy
     from roadenv.evaluation.rollout import env_for, rollout
 
     env = env_for(episodes, config.env_kwargs)
+    ref = rollout(make_agent("passive", env), env, VALIDATION_SEED, record=False).metrics
+    ref_wk = float(np.mean(ref["body_acc_weighted_rms"]))
+    ref_tyre = float(np.mean(ref["tire_force_rms"]))
 
     def evaluate(model: Any) -> dict[str, float]:
         policy = SB3Policy(
@@ -300,18 +309,39 @@ def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
             frame_stack=config.preset.frame_stack,
         )
         r = rollout(policy, env, VALIDATION_SEED, record=False)
-        return {
-            k: float(np.mean(r.metrics[k]))
-            for k in (
-                "mean_reward",
-                "body_acc_weighted_rms",
-                "tire_force_rms",
-                "bump_contacts",
-                "terminated",
-            )
-        }
+        out = {k: float(np.mean(r.metrics[k])) for k in VALIDATION_METRICS}
+        out["comfort_pct"] = 100.0 * (out["body_acc_weighted_rms"] / ref_wk - 1.0)
+        out["tyre_pct"] = 100.0 * (out["tire_force_rms"] / ref_tyre - 1.0)
+        return out
 
     return evaluate
+
+
+#: Episode metrics the periodic validation averages (rollout names).
+VALIDATION_METRICS = (
+    "mean_reward",
+    "body_acc_weighted_rms",
+    "tire_force_rms",
+    "bump_contacts",
+    "terminated",
+)
+
+
+def time_to_target(
+    run_dir: str | Path, comfort_pct: float = -15.0, tyre_pct: float = 5.0
+) -> dict[str, float] | None:
+    """The first validation of a run at or below both targets: its env steps and wall
+    time [s] (``validation.csv``), or None if no validation reached them."""
+    from roadenv.training.callbacks import read_csv
+
+    val = read_csv(Path(run_dir) / VALIDATION_CSV)
+    if not val or "comfort_pct" not in val:
+        return None
+    hit = np.flatnonzero((val["comfort_pct"] <= comfort_pct) & (val["tyre_pct"] <= tyre_pct))
+    if hit.size == 0:
+        return None
+    i = int(hit[0])
+    return {"timesteps": float(val["timesteps"][i]), "wall_s": float(val["wall_s"][i])}
 
 
 def train(

@@ -360,3 +360,23 @@ def test_sb3_contrib_algorithms_train_save_and_load(tmp_path: Path, algo: str) -
     actions, _ = policy.predict(np.zeros((3, len(policy.observation_names)), dtype=np.float32))
     assert actions.shape == (3, 4)
     assert (latest_checkpoint(tmp_path / algo).path / "replay_buffer.pkl").is_file()
+
+
+def test_time_to_target_is_the_first_validation_meeting_both(tmp_path: Path) -> None:
+    from roadenv.training.callbacks import VALIDATION_FIELDS
+    from roadenv.training.run import time_to_target
+
+    rows = [  # timesteps, comfort %, tyre %, wall s
+        (1000, -10.0, 1.0, 5.0),
+        (2000, -16.0, 6.0, 9.0),  # comfort met, tyre not
+        (3000, -15.0, 5.0, 14.0),  # both met, at the limits
+        (4000, -20.0, 0.0, 20.0),
+    ]
+    lines = [",".join(VALIDATION_FIELDS)]
+    for n, c, t, w in rows:
+        values = {"timesteps": n, "comfort_pct": c, "tyre_pct": t, "wall_s": w}
+        lines.append(",".join(str(values.get(f, 0.0)) for f in VALIDATION_FIELDS))
+    (tmp_path / "validation.csv").write_text("\n".join(lines) + "\n")
+    assert time_to_target(tmp_path) == {"timesteps": 3000.0, "wall_s": 14.0}
+    assert time_to_target(tmp_path, comfort_pct=-25.0) is None
+    assert time_to_target(tmp_path / "none") is None
