@@ -23,7 +23,7 @@ import numpy as np
 from roadenv._validation import check_choice, check_finite_array, check_positive_int
 from roadenv.comfort.iso2631 import KINDS, _check_fs, _design
 
-__all__ = ["StreamingWeighting", "sos_filter_batch", "sos_filter_sample"]
+__all__ = ["StreamingWeighting", "sos_filter_batch", "sos_filter_sample", "sos_filter_sample_vjp"]
 
 
 @numba.njit(cache=True)
@@ -49,6 +49,27 @@ def sos_filter_sample(sos: np.ndarray, state: np.ndarray, b: int, x: float) -> f
         state[b, s, 0] = sos[s, 1] * x_cur - sos[s, 4] * y + state[b, s, 1]
         state[b, s, 1] = sos[s, 2] * x_cur - sos[s, 5] * y
     return y
+
+
+@numba.njit(cache=True)
+def sos_filter_sample_vjp(sos: np.ndarray, g_state: np.ndarray, g_y: float) -> float:
+    """Reverse-mode derivative of :func:`sos_filter_sample` (one env's state, in place).
+
+    The filter is linear: per section, ``y = b0 x + s0``, ``s0+ = b1 x - a1 y + s1``,
+    ``s1+ = b2 x - a2 y``, the sections in cascade. Given the adjoint ``g_y`` of the
+    output and, in ``g_state`` (n_sections, 2), the adjoints of the state after the
+    sample, overwrite ``g_state`` with the adjoints of the state before it and return
+    the adjoint of the input ``x``. Sections are visited last to first.
+    """
+    g = g_y  # adjoint of the current section's output
+    for s in range(sos.shape[0] - 1, -1, -1):
+        g0 = g_state[s, 0]
+        g1 = g_state[s, 1]
+        g_out = g - sos[s, 4] * g0 - sos[s, 5] * g1  # y also feeds s0+ and s1+
+        g = sos[s, 0] * g_out + sos[s, 1] * g0 + sos[s, 2] * g1  # adjoint of this input
+        g_state[s, 0] = g_out
+        g_state[s, 1] = g0
+    return g
 
 
 @numba.njit(cache=True)

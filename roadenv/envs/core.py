@@ -246,6 +246,33 @@ def _end_of_step(
     _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale)
 
 
+#: Entries of :func:`reward_gradient`'s output: dr/d(a_w), dr/d(roll), dr/dF_t (4), dr/dd (4).
+G_AW, G_ROLL, G_TYRE, G_DEFLECTION = 0, 1, 2, 6
+N_GRAD = 10
+
+
+@nb.njit(cache=True)
+def reward_gradient(aw, roll, tyre_force, deflection, p, opts, k, g):  # type: ignore[no-untyped-def]
+    """Gradient of one step's reward (:func:`_end_of_step`) with respect to its signals.
+
+    aw the Wk-weighted heave acceleration, roll the roll angle, tyre_force (4) the
+    dynamic tyre forces, deflection (4) the suspension deflections, p the car's
+    parameter row, opts the vehicle options, k the constants vector. Writes g
+    (N_GRAD,) at :data:`G_AW`, :data:`G_ROLL`, :data:`G_TYRE` and :data:`G_DEFLECTION`.
+    The bump term counts wheels on a stop and the terminal term is a constant: both
+    are piecewise constant, so their derivative is zero almost everywhere.
+    """
+    g[G_AW] = -2.0 * k[C_W_COMFORT] * aw / k[C_REF_COMFORT] ** 2
+    g[G_ROLL] = -2.0 * k[C_W_ROLL] * roll / k[C_REF_ROLL] ** 2
+    limit = opts[vc.O_LIMIT]
+    for i in range(4):
+        f0 = p[vc.P_STATIC_LOAD + i]
+        g[G_TYRE + i] = -k[C_W_TYRE] * 0.5 * tyre_force[i] / (f0 * f0 * k[C_REF_TYRE] ** 2)
+        g[G_DEFLECTION + i] = (
+            -k[C_W_TRAVEL] * 0.5 * deflection[i] / (limit * limit * k[C_REF_TRAVEL] ** 2)
+        )
+
+
 @nb.njit(cache=True, inline="always")
 def _step_block(
     blk,

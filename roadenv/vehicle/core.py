@@ -421,6 +421,209 @@ def outputs(x, c, p, o, zr, out):  # type: ignore[no-untyped-def]
     )
 
 
+# ======================================================================================
+# Derivatives (the adjoint of an episode: roadenv.envs.adjoint)
+# ======================================================================================
+@nb.njit(cache=True)
+def derivative_jacobian(x, p, c, zr, o, jx, jc, jt, jd):  # type: ignore[no-untyped-def]
+    """Jacobians of :func:`derivative` (eqs. 21-23) and of the corner outputs, one car.
+
+    Writes jx (14, 14) = d(dx/dt)/dx, jc (14, 4) = d(dx/dt)/dc, jt (4, 14) = dF_t/dx
+    (the dynamic tyre force after the lift-off clip, OUT_TYRE_FORCE) and jd (4, 14) =
+    dd/dx (the deflection, OUT_DEFLECTION); x (14,), p (N_PARAM,), c (4,), zr (4,).
+    Row 7 of jx and jc is the derivative of the heave acceleration OUT_HEAVE_ACC.
+
+    The equations are smooth but for two switches: a bump stop engages at |d| = travel
+    limit and a unilateral tyre leaves the road at F_t = -F_static. Between switches this
+    is the exact Jacobian; on a switch (a set of measure zero) it is the derivative of
+    the branch :func:`_equations` takes there (spring inactive at |d| = limit exactly,
+    tyre in contact at F_t = -F_static exactly).
+    """
+    bump = o[O_BUMP] != 0.0
+    unilateral = o[O_UNILATERAL] != 0.0
+    lim = o[O_LIMIT]
+    k_bump = o[O_BUMP_K]
+    jx[:, :] = 0.0
+    jc[:, :] = 0.0
+    jt[:, :] = 0.0
+    jd[:, :] = 0.0
+    for m in range(7):
+        jx[m, 7 + m] = 1.0  # dq/dt = q'
+    inv_m = p[P_INV_MASS]
+    inv_ip = p[P_INV_PITCH_INERTIA]
+    inv_ir = p[P_INV_ROLL_INERTIA]
+    for i in range(4):
+        xi = p[P_CORNER_X + i]
+        yi = p[P_CORNER_Y + i]
+        d = x[0] + xi * x[1] + yi * x[2] - x[STATE_WHEEL + i]  # eq. (21)
+        dd = x[7] + xi * x[8] + yi * x[9] - x[STATE_WHEEL_RATE + i]
+        k_d = p[P_SPRING + i]  # df/dd: spring, plus the bump stop beyond +-lim
+        if bump and (d - lim > 0.0 or d + lim < 0.0):
+            k_d += k_bump
+        ci = c[i]  # df/dd'
+        inv_mu = p[P_INV_UNSPRUNG + i]
+        w = STATE_WHEEL + i
+        wr = STATE_WHEEL_RATE + i
+        # df/dx of the strut force f = k_s d + c d' + F_bump (eq. 23) on the four DOFs it
+        # touches: body heave, pitch, roll (lever arms 1, x_i, y_i) and its wheel (-1).
+        for lever_col, lever in ((0, 1.0), (1, xi), (2, yi)):
+            for row, arm, inv in ((7, 1.0, inv_m), (8, xi, inv_ip), (9, yi, inv_ir)):
+                jx[row, lever_col] -= arm * k_d * lever * inv
+                jx[row, 7 + lever_col] -= arm * ci * lever * inv
+            jx[wr, lever_col] += k_d * lever * inv_mu
+            jx[wr, 7 + lever_col] += ci * lever * inv_mu
+            jd[i, lever_col] = lever
+        for row, arm, inv in ((7, 1.0, inv_m), (8, xi, inv_ip), (9, yi, inv_ir)):
+            jx[row, w] += arm * k_d * inv
+            jx[row, wr] += arm * ci * inv
+            jc[row, i] = -arm * dd * inv
+        jx[wr, w] -= k_d * inv_mu
+        jx[wr, wr] -= ci * inv_mu
+        jc[wr, i] = dd * inv_mu
+        jd[i, w] = -1.0
+        # Tyre: F_t = k_t (z_r - z_u), clipped at -F_static when unilateral.
+        kt = p[P_TYRE + i]
+        ft = kt * (zr[i] - x[w])
+        if not (unilateral and ft < -p[P_STATIC_LOAD + i]):
+            jt[i, w] = -kt
+            jx[wr, w] -= kt * inv_mu
+
+
+@nb.njit(cache=True, inline="always")
+def _lag_stages(c_act, c_cmd, tau, dec_half, dec_full, c0, cm, ce):  # type: ignore[no-untyped-def]
+    """The damper coefficients at the three stage times of one RK4 step, as in advance_block."""
+    for i in range(4):
+        start = c_act[i] if tau > 0.0 else c_cmd[i]
+        c0[i] = start
+        cm[i] = c_cmd[i] + (start - c_cmd[i]) * dec_half
+        ce[i] = c_cmd[i] + (start - c_cmd[i]) * dec_full
+
+
+@nb.njit(cache=True, inline="always")
+def _vjp_add(jx, jc, lam, gx, gc):  # type: ignore[no-untyped-def]
+    """gx += jx^T lam, gc += jc^T lam."""
+    for col in range(N_STATE):
+        acc = 0.0
+        for row in range(N_STATE):
+            acc += jx[row, col] * lam[row]
+        gx[col] += acc
+    for col in range(4):
+        acc = 0.0
+        for row in range(N_STATE):
+            acc += jc[row, col] * lam[row]
+        gc[col] += acc
+
+
+@nb.njit(cache=True)
+def advance_vjp(x, c_act, p, o, c_cmd, road, h, n_sub, gx, gc, gu):  # type: ignore[no-untyped-def]
+    """Reverse-mode derivative of :func:`advance_one` (``n_sub`` RK4 steps with the lag).
+
+    x (14,), c_act (4,) are the state and actual coefficients *before* the advance,
+    c_cmd (4,) the commands, road (2 n_sub + 1, 4) the stage heights (as for
+    :func:`advance_one`). On entry gx (14,) and gc (4,) hold the adjoints (gradients of a
+    scalar) of the state and actual coefficients *after* the advance; on return they hold
+    those of the values before it, and the adjoint of the commands is added to gu (4,).
+
+    The discrete adjoint of exactly the arithmetic of :func:`advance_block`: with
+    stages ``k1 = f(x, c0)``, ``k2 = f(x + h/2 k1, cm)``, ``k3 = f(x + h/2 k2, cm)``,
+    ``k4 = f(x + h k3, ce)`` and ``x+ = x + h/6 (k1 + 2 k2 + 2 k3 + k4)``, the reverse
+    sweep is ``l4 = h/6 g``, ``l3 = h/3 g + h J4^T l4``, ``l2 = h/3 g + h/2 J3^T l3``,
+    ``l1 = h/6 g + h/2 J2^T l2``, ``g <- g + J1^T l1 + J2^T l2 + J3^T l3 + J4^T l4``
+    (J the state Jacobians of :func:`derivative_jacobian` at the stage points), and
+    the coefficient adjoints collect ``Jc^T l`` at each stage and flow back through the
+    exact lag ``c = c_cmd + (c0 - c_cmd) exp(-t / tau)``. The stage points are
+    recomputed from x with :func:`_equations` (the forward values are not stored).
+    """
+    tau = o[O_LAG]
+    dec_half = math.exp(-0.5 * h / tau) if tau > 0.0 else 0.0
+    dec_full = dec_half * dec_half
+    # Forward: the stage points and coefficients of every sub-step.
+    xs = np.empty((n_sub, 4, N_STATE, 1))
+    cs = np.empty((n_sub, 3, 4, 1))
+    ca = np.empty(4)
+    kk = np.empty((4, N_STATE, 1))
+    power = np.empty(1)
+    out = np.empty((N_OUT, 1))
+    pc = p.reshape((N_PARAM, 1))
+    xcur = np.empty(N_STATE)
+    for m in range(N_STATE):
+        xcur[m] = x[m]
+    for i in range(4):
+        ca[i] = c_act[i]
+    for s in range(n_sub):
+        _lag_stages(
+            ca, c_cmd, tau, dec_half, dec_full, cs[s, 0, :, 0], cs[s, 1, :, 0], cs[s, 2, :, 0]
+        )
+        for m in range(N_STATE):
+            xs[s, 0, m, 0] = xcur[m]
+        _equations(
+            xs[s, 0], pc, cs[s, 0], road[2 * s].reshape((4, 1)), o, kk[0], power, out, False, 1
+        )
+        for m in range(N_STATE):
+            xs[s, 1, m, 0] = xcur[m] + 0.5 * h * kk[0, m, 0]
+        _equations(
+            xs[s, 1], pc, cs[s, 1], road[2 * s + 1].reshape((4, 1)), o, kk[1], power, out, False, 1
+        )
+        for m in range(N_STATE):
+            xs[s, 2, m, 0] = xcur[m] + 0.5 * h * kk[1, m, 0]
+        _equations(
+            xs[s, 2], pc, cs[s, 1], road[2 * s + 1].reshape((4, 1)), o, kk[2], power, out, False, 1
+        )
+        for m in range(N_STATE):
+            xs[s, 3, m, 0] = xcur[m] + h * kk[2, m, 0]
+        _equations(
+            xs[s, 3], pc, cs[s, 2], road[2 * s + 2].reshape((4, 1)), o, kk[3], power, out, False, 1
+        )
+        for m in range(N_STATE):
+            xcur[m] += h / 6.0 * (kk[0, m, 0] + 2.0 * kk[1, m, 0] + 2.0 * kk[2, m, 0] + kk[3, m, 0])
+        for i in range(4):
+            ca[i] = cs[s, 2, i, 0]
+    # Reverse sweep.
+    jx = np.empty((N_STATE, N_STATE))
+    jc = np.empty((N_STATE, 4))
+    jt = np.empty((4, N_STATE))
+    jd = np.empty((4, N_STATE))
+    lam = np.empty(N_STATE)
+    gs = np.empty(N_STATE)  # adjoint of the stage point
+    gcs = np.zeros((3, 4))  # adjoints of c0, cm, ce
+    stage_road = (0, 1, 1, 2)
+    stage_coef = (0, 1, 1, 2)
+    # Weight of each stage slope in x+, and the step of the next stage point from it.
+    weight = (h / 6.0, h / 3.0, h / 3.0, h / 6.0)
+    ahead = (0.5 * h, 0.5 * h, h)
+    for s in range(n_sub - 1, -1, -1):
+        for j in range(3):
+            for i in range(4):
+                gcs[j, i] = 0.0
+        for i in range(4):
+            gcs[2, i] += gc[i]  # c_act after the sub-step is ce
+        g_plus = gx.copy()  # adjoint of the state after the sub-step
+        g_next = np.zeros(N_STATE)  # adjoint of the stage point of the stage after j
+        for j in range(3, -1, -1):
+            for m in range(N_STATE):  # adjoint of the slope k_j
+                lam[m] = weight[j] * g_plus[m]
+                if j < 3:
+                    lam[m] += ahead[j] * g_next[m]
+                gs[m] = 0.0
+            derivative_jacobian(
+                xs[s, j, :, 0], p, cs[s, stage_coef[j], :, 0], road[2 * s + stage_road[j]], o,
+                jx, jc, jt, jd,
+            )  # fmt: skip
+            _vjp_add(jx, jc, lam, gs, gcs[stage_coef[j]])
+            for m in range(N_STATE):  # stage point j = x + a_j k_{j-1}: it reaches x
+                g_next[m] = gs[m]
+                gx[m] += gs[m]
+        # The lag: cm = u + (c0 - u) dh, ce = u + (c0 - u) df, c0 = c_act (or u).
+        for i in range(4):
+            g0 = gcs[0, i] + dec_half * gcs[1, i] + dec_full * gcs[2, i]
+            gu[i] += (1.0 - dec_half) * gcs[1, i] + (1.0 - dec_full) * gcs[2, i]
+            if tau > 0.0:
+                gc[i] = g0
+            else:
+                gu[i] += g0
+                gc[i] = 0.0
+
+
 @nb.njit(cache=True)
 def simulate_series(x, c_act, p, o, c_cmd, road, t, out, states):  # type: ignore[no-untyped-def]
     """Drive one car along a sampled road with one RK4 step per sample interval.
