@@ -12,8 +12,14 @@ Conditions: ``--conditions CLASS:KMH,...`` or repeated ``--road-class``/``--spee
 (paired in order; a single value of one pairs with every value of the other); default
 the paper's C at 70 km/h. Every name, model path and option is checked before any
 episode runs: a bad one is a one-line error (exit 2) and nothing is written.
-Writes OUT/results.md, results.csv, results.json, episodes.csv and two figures,
+Writes OUT/results.md, results.csv, results.json, episodes.csv and the figures,
 each atomically, and prints the markdown tables.
+
+``oracle`` among the agents adds the non-causal semi-active optimum on every road
+(:mod:`roadenv.evaluation.oracle`, warm-started from ``--oracle-warm-start``, tuned
+``lqr`` by default), each agent's ``gap_closed``, and OUT/oracle_actions.npz::
+
+    roadenv evaluate --agents passive,skyhook,lqr,oracle --episodes 20 --out results/oracle
 """
 
 from __future__ import annotations
@@ -22,8 +28,24 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from roadenv.evaluation.harness import DEFAULT_CONDITIONS, check_conditions, parse_conditions
+from roadenv.evaluation.harness import (
+    DEFAULT_CONDITIONS,
+    ActiveBound,
+    check_conditions,
+    parse_conditions,
+)
+from roadenv.evaluation.oracle import DEFAULT_MAXITER, DEFAULT_WARM_START, ORACLE
 from roadenv.evaluation.seeds import check_evaluation_seeds
+
+
+def active_bound_function() -> ActiveBound | None:
+    """The active limit per condition for results.json's ``active_bound_reward``.
+
+    PLACE FOR THE ACTIVE LIMIT (issue 10 part 1): return the function
+    ``active_bound_reward(road_class, speed_kmh, env_config)`` here once it is merged;
+    until then None, and ``active_bound_reward`` is null in the results.
+    """
+    return None
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -41,7 +63,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--agents",
         default="",
         help="comma-separated classical laws (passive, soft, hard, skyhook, skyhook_onoff, "
-        "groundhook, hybrid, add, sh_add, lqr) or 'all'; passive is always included",
+        "groundhook, hybrid, add, sh_add, lqr) or 'all', and 'oracle' (the non-causal "
+        "semi-active optimum on each road; not in 'all'); passive is always included",
+    )
+    p.add_argument(
+        "--oracle-warm-start",
+        default=DEFAULT_WARM_START,
+        metavar="AGENT",
+        help=f"the agent whose commands start the oracle's optimisation: a law or a --model "
+        f"name ({DEFAULT_WARM_START})",
+    )
+    p.add_argument(
+        "--oracle-maxiter",
+        type=int,
+        default=DEFAULT_MAXITER,
+        help=f"L-BFGS-B iterations of the oracle per road ({DEFAULT_MAXITER})",
     )
     p.add_argument(
         "--model",
@@ -101,13 +137,17 @@ def conditions_from_args(args: argparse.Namespace) -> list[tuple[str, float]]:
 
 
 def agent_names_from_args(text: str) -> list[str]:
-    """Names of ``--agents`` ('all' = every classical law), checked against the registry."""
+    """Names of ``--agents`` ('all' = every classical law; 'oracle'), checked against the registry."""
     from agents.registry import AGENTS, check_agent_name
 
     names: list[str] = []
     for part in str(text).split(","):
         name = part.strip()
         if not name:
+            continue
+        if name == ORACLE:
+            if name not in names:
+                names.append(name)
             continue
         for n in list(AGENTS) if name == "all" else [check_agent_name(name)]:
             if n not in names:
@@ -147,19 +187,31 @@ def run(args: argparse.Namespace) -> int:
     env_options: dict[str, Any] = {}
     if args.episode_seconds is not None:
         env_options["episode_seconds"] = args.episode_seconds
-    from agents import default_env_options, load_policy, make_agent
+    from agents import check_agent_name, default_env_options, load_policy, make_agent
     from roadenv.envs.config import make_config
-    from roadenv.evaluation import evaluate, save, to_markdown
+    from roadenv.evaluation import Oracle, evaluate, save, to_markdown
 
     make_config(**env_options)  # a bad option fails here
+    warm = str(args.oracle_warm_start)
+    model_names = [n for n, _ in models]
+    if ORACLE in names and warm not in model_names:
+        check_agent_name(warm)
+    if isinstance(args.oracle_maxiter, bool) or args.oracle_maxiter < 1:
+        raise ValueError(f"--oracle-maxiter must be an integer >= 1, got {args.oracle_maxiter}")
     # Each law is bound to the layout its channels come in (the harness re-binds it to
     # every condition's env).
     pool: dict[str, Any] = {
         name: make_agent(name, make_config(**env_options, **default_env_options(name)))
         for name in names
+        if name != ORACLE
     }
     for name, path in models:
         pool[name] = load_policy(path, name=name)
+    if ORACLE in names:
+        pool[ORACLE] = Oracle(
+            warm_start=pool[warm] if warm in model_names else warm,
+            maxiter=args.oracle_maxiter,
+        )
     result = evaluate(
         pool,
         episodes=args.episodes,
@@ -167,6 +219,7 @@ def run(args: argparse.Namespace) -> int:
         conditions=conditions,
         env_options=env_options,
         progress=not args.no_progress,
+        active_bound=active_bound_function(),
     )
     written = save(result, out, plots=not args.no_plots)
     print(to_markdown(result))

@@ -20,6 +20,14 @@ from roadenv.evaluation.harness import (
     evaluate,
     parse_conditions,
 )
+from roadenv.evaluation.oracle import (
+    ORACLE,
+    Oracle,
+    OracleResult,
+    episode_key,
+    record_actions,
+    solve_oracle,
+)
 from roadenv.evaluation.report import save, to_csv, to_dict, to_json, to_markdown
 from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult
 from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, rollout
@@ -29,31 +37,44 @@ from roadenv.evaluation.seeds import (
     check_evaluation_seeds,
     check_tuning_seeds,
 )
-from roadenv.evaluation.stats import MetricStats, mean_ci95, paired_p_value, summarize
+from roadenv.evaluation.stats import (
+    MetricStats,
+    gap_closed,
+    mean_ci95,
+    paired_p_value,
+    summarize,
+)
 
 __all__ = [
     "CONDITION_KEYS",
     "DEFAULT_CONDITIONS",
     "DEFAULT_TUNING_SEEDS",
     "METRICS",
+    "ORACLE",
     "POLICY_ENV_KEYS",
     "REFERENCE",
     "TUNING_SEEDS",
     "ConditionResult",
     "EvaluationResult",
     "MetricStats",
+    "Oracle",
+    "OracleResult",
     "Rollout",
     "bind_agent",
     "body_acc_psd",
     "check_conditions",
     "check_evaluation_seeds",
     "check_tuning_seeds",
+    "episode_key",
     "evaluate",
+    "gap_closed",
     "mean_ci95",
     "paired_p_value",
     "parse_conditions",
+    "record_actions",
     "rollout",
     "save",
+    "solve_oracle",
     "summarize",
     "to_csv",
     "to_dict",

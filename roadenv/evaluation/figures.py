@@ -1,5 +1,6 @@
-"""Figures of an evaluation: metrics against passive, the body-acceleration PSD, and
-the comfort / tyre-load trade-off.
+"""Figures of an evaluation: metrics against passive, the body-acceleration PSD, the
+comfort / tyre-load trade-off, and the reward per step against the oracle and the
+active limit.
 
 Built on ``matplotlib.figure.Figure`` (no pyplot and no backend set: saving a Figure
 renders with Agg); the caller writes them (``roadenv.evaluation.report.save`` does so
@@ -155,5 +156,52 @@ def plot_comfort_vs_tyre(result: EvaluationResult) -> Figure:
             fontsize=9,
         )
         ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def plot_reward_per_step(result: EvaluationResult) -> Figure:
+    """Mean reward per step of every agent, one panel per condition, higher is better.
+
+    One point per agent with the 95 % confidence interval of its mean (passive in
+    black), labelled with its gap closed when the evaluation has an oracle; the oracle
+    (the non-causal semi-active optimum) and the active limit (optimal active control
+    on the linear model, when given) are horizontal lines across the panel.
+    """
+    n_cond = len(result.conditions)
+    agents = [a for a in result.agents if a != result.oracle]
+    fig = Figure(figsize=(max(6.5, 0.6 * len(agents) + 3.0), 3.4 * n_cond))
+    axes = fig.subplots(n_cond, 1, squeeze=False)[:, 0]
+    cmap = matplotlib.colormaps["tab10"]
+    for index, (ax, cond) in enumerate(zip(axes, result.conditions, strict=True)):
+        for xi, agent in enumerate(agents):
+            st = cond.stats[agent]["mean_reward"]
+            err = [[st.mean - st.ci95[0]], [st.ci95[1] - st.mean]]
+            if not np.all(np.isfinite(err)):
+                err = [[0.0], [0.0]]
+            ref = agent == result.reference
+            color = "k" if ref else cmap(result.agents.index(agent) % 10)
+            ax.errorbar(xi, st.mean, yerr=err, fmt="o", ms=5, color=color, capsize=3, lw=0.9)
+            g = result.gap_closed(index, agent)
+            if g is not None and np.isfinite(g):
+                ax.annotate(f"{g:.2f}", (xi, st.mean), xytext=(6, 0), textcoords="offset points",
+                            va="center", fontsize=7)  # fmt: skip
+        if result.oracle is not None:
+            r_o = cond.stats[result.oracle]["mean_reward"].mean
+            ax.axhline(r_o, color="tab:green", linestyle="--", linewidth=1.2,
+                       label=f"{result.oracle} (semi-active optimum): {r_o:.3f}")  # fmt: skip
+        if cond.active_bound_reward is not None:
+            ax.axhline(cond.active_bound_reward, color="tab:red", linestyle=":", linewidth=1.4,
+                       label=f"active limit: {cond.active_bound_reward:.3f}")  # fmt: skip
+        ax.set_xticks(np.arange(len(agents)), agents, rotation=30, ha="right", fontsize=8)
+        ax.set_xlim(-0.6, len(agents) - 0.2)
+        ax.set_ylabel("mean reward per step")
+        title = f"Reward per step, road class {cond.road_class}, {cond.speed_kmh:g} km/h"
+        if result.oracle is not None:
+            title += f" ({result.episodes} roads; labels: gap closed)"
+        ax.set_title(title, fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+        if result.oracle is not None or cond.active_bound_reward is not None:
+            ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     return fig

@@ -6,17 +6,25 @@ from the observation mode, so an agent that needs ``obs_mode="full"`` still sees
 same roads, and so does one with a road preview (the preview does not change the
 road buffer). The harness checks this (a hash of the road buffers) and warns if the
 agents' options changed the roads.
+
+The oracle (:class:`roadenv.evaluation.oracle.Oracle`, the non-causal semi-active
+optimum) is an agent of its own kind: it is solved on every road of a condition, then
+its commands are replayed through the same vector env as the other agents drive, so
+its metrics are the env's own.
 """
 
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
+
+import numpy as np
 
 from agents import make_agent
 from roadenv.envs.config import RideConfig, make_config
 from roadenv.envs.observation import LAYOUT_OPTIONS, observation_names
+from roadenv.evaluation.oracle import Oracle, ReplayPolicy
 from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult
 from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
 from roadenv.evaluation.seeds import check_evaluation_seeds
@@ -109,6 +117,13 @@ def bind_agent(name: str, agent: Any, env: Any) -> Any:
     return bound
 
 
+#: The active limit: (road class, speed km/h, the condition's RideConfig) -> the
+#: expected reward per step of the optimal active controller.
+ActiveBound = Callable[[str, float, RideConfig], float]
+#: Relative agreement required between the oracle's optimised reward and its replay.
+REPLAY_RTOL = 1e-9
+
+
 def _agent_record(agent: Any) -> dict[str, Any]:
     gains = agent.gains() if hasattr(agent, "gains") else {}
     return {
@@ -137,6 +152,7 @@ def evaluate(
     env_options: Mapping[str, Any] | None = None,
     progress: bool = True,
     psd: bool = True,
+    active_bound: ActiveBound | None = None,
 ) -> EvaluationResult:
     """Drive every agent over the same ``episodes`` roads in each condition.
 
@@ -157,8 +173,14 @@ def evaluate(
             ``damper_lag``, ``sensor_noise``); not ``road_class``/``speed_kmh`` (set
             by the conditions). An agent's own ``env_options`` set only
             :data:`POLICY_ENV_KEYS` (its observation layout and control rate).
-        progress: show a tqdm bar over agents x conditions.
+            An :class:`~roadenv.evaluation.oracle.Oracle` among the agents (at most one)
+            is solved on every road, its commands replayed; every agent then gets its
+            ``gap_closed`` (:meth:`ConditionResult.gap_closed`).
+        progress: show a tqdm bar over agents x conditions (and one over the oracle's
+            roads).
         psd: keep the heave-acceleration PSD of each agent (for the figure).
+        active_bound: the active limit per condition (:data:`ActiveBound`), stored as
+            ``ConditionResult.active_bound_reward``; None leaves it unset.
 
     Raises:
         ValueError: bad episodes/seed/conditions/options, an agent without predict, or
@@ -176,9 +198,14 @@ def evaluate(
         # Nominal passive dampers of the evaluated car (its c_min/c_max map the action).
         pool[REFERENCE] = make_agent(REFERENCE, make_config(**base))
     for name, agent in agents.items():
-        if not callable(getattr(agent, "predict", None)):
+        if not isinstance(agent, Oracle) and not callable(getattr(agent, "predict", None)):
             raise ValueError(f"agent {name!r} has no predict(observation, ...) method")
         pool[str(name)] = agent
+    oracles = [n for n, a in pool.items() if isinstance(a, Oracle)]
+    if len(oracles) > 1:
+        raise ValueError(f"at most one oracle per evaluation, got {', '.join(oracles)}")
+    if active_bound is not None and not callable(active_bound):
+        raise ValueError("active_bound must be a function (road_class, speed_kmh, config)")
     order = [REFERENCE] + [n for n in pool if n != REFERENCE]
     # Validate every env configuration and binding before running anything.
     for cls, v in conds:
@@ -187,7 +214,13 @@ def evaluate(
                 cfg = make_config(**_env_kwargs(base, name, pool[name], cls, v))
             except TypeError as exc:
                 raise ValueError(f"agent {name!r}: {exc}") from exc
-            bind_agent(name, pool[name], cfg)
+            if isinstance(pool[name], Oracle):
+                try:
+                    pool[name].check(cfg)
+                except (TypeError, ValueError) as exc:
+                    raise ValueError(f"agent {name!r}: {exc}") from exc
+            else:
+                bind_agent(name, pool[name], cfg)
 
     from tqdm.auto import tqdm
 
@@ -205,8 +238,19 @@ def evaluate(
                 key = repr(sorted(kwargs.items()))
                 if key not in envs:
                     envs[key] = env_for(episodes, kwargs)
-                agent = bind_agent(name, pool[name], envs[key])
+                if isinstance(pool[name], Oracle):
+                    cres.oracle = pool[name].solve(
+                        make_config(**kwargs),
+                        range(seed, seed + episodes),
+                        progress=progress,
+                        desc=f"{name} {cls} {v:g} km/h",
+                    )
+                    agent = ReplayPolicy(np.stack([o.actions for o in cres.oracle]))
+                else:
+                    agent = bind_agent(name, pool[name], envs[key])
                 r = rollout(agent, envs[key], seed, record=psd)
+                if isinstance(pool[name], Oracle):
+                    _check_replay(name, cres, r.metrics["mean_reward"])
                 rolls[name] = r
                 digests.add(r.road_digest)
                 cres.per_episode[name] = r.metrics
@@ -230,6 +274,10 @@ def evaluate(
                 cres.stats[name] = {
                     m: summarize(per[m], None if name == REFERENCE else ref[m]) for m in METRICS
                 }
+            if active_bound is not None:
+                cres.active_bound_reward = float(
+                    active_bound(cls, v, make_config(**base, road_class=cls, speed_kmh=v))
+                )
             results.append(cres)
     finally:
         bar.close()
@@ -240,4 +288,16 @@ def evaluate(
         seed=int(seed),
         env_options=base,
         agent_info={name: _agent_record(pool[name]) for name in order},
+        oracle=oracles[0] if oracles else None,
     )
+
+
+def _check_replay(name: str, cres: ConditionResult, replayed: np.ndarray) -> None:
+    """The replayed episodes must pay the reward the oracle optimised (same env, same bits)."""
+    solved = np.array([o.mean_reward for o in cres.oracle])
+    if not np.allclose(replayed, solved, rtol=REPLAY_RTOL, atol=0.0):
+        worst = int(np.argmax(np.abs(replayed - solved)))
+        raise RuntimeError(
+            f"{name} {cres.label}: replaying the commands of road {cres.oracle[worst].seed} "
+            f"gives {replayed[worst]!r} reward per step, the optimisation {solved[worst]!r}"
+        )

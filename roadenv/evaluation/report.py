@@ -6,11 +6,20 @@ JSON layout::
      "agents": {AGENT: {"class", "gains", "env_options"}},
      "metrics": {METRIC: {"unit", "definition"}},
      "conditions": [{"road_class": "C", "speed_kmh": 70.0, "roads_match": true,
+                     "active_bound_reward": R or null,
+                     "oracle": {"warm_start", "maxiter", "seeds", "mean_reward",
+                                "warm_start_mean_reward", "seconds", "iterations",
+                                "evaluations", "seconds_per_road"} or null,
                      "agents": {AGENT: {METRIC: {"mean", "ci95": [lo, hi],
-                                                 "vs_passive_pct", "p_value"}}}}],
+                                                 "vs_passive_pct", "p_value"},
+                                        "gap_closed": G or null}}}],
      "summary": {AGENT: {"C 70 km/h": {"body_acc_weighted_rms_vs_passive_pct", "mean_reward"}}}}
 
-Non-finite numbers (a CI from one episode, a change against a zero reference) are null.
+``gap_closed`` is ``(R_agent - R_passive) / (R_oracle - R_passive)``, R the mean reward
+per step (null without an oracle); ``active_bound_reward`` the active limit (null when
+no function for it was given to ``evaluate``). With an oracle, :func:`save` also writes
+its commands, ``oracle_actions.npz``. Non-finite numbers (a CI from one episode, a
+change against a zero reference) are null.
 """
 
 from __future__ import annotations
@@ -24,8 +33,14 @@ from pathlib import Path
 from typing import Any
 
 from roadenv._io import atomic_path, atomic_write_text
-from roadenv.evaluation.figures import plot_comfort_vs_tyre, plot_metrics_vs_passive, plot_psd
-from roadenv.evaluation.results import EvaluationResult
+from roadenv.evaluation.figures import (
+    plot_comfort_vs_tyre,
+    plot_metrics_vs_passive,
+    plot_psd,
+    plot_reward_per_step,
+)
+from roadenv.evaluation.oracle import oracle_actions, save_actions
+from roadenv.evaluation.results import ConditionResult, EvaluationResult
 from roadenv.evaluation.rollout import METRICS
 
 #: Columns of the markdown table: metric -> (header, display scale).
@@ -45,7 +60,14 @@ TABLE_COLUMNS: dict[str, tuple[str, float]] = {
 ALPHA = 0.05
 #: Files :func:`save` writes (figures only with ``plots=True``).
 RESULT_FILES = ("results.md", "results.csv", "results.json", "episodes.csv")
-FIGURE_FILES = ("metrics_vs_passive.png", "body_acc_psd.png", "comfort_vs_tyre.png")
+FIGURE_FILES = (
+    "metrics_vs_passive.png",
+    "body_acc_psd.png",
+    "comfort_vs_tyre.png",
+    "reward_per_step.png",
+)
+#: The oracle's commands (with an oracle in the evaluation).
+ORACLE_ACTIONS_FILE = "oracle_actions.npz"
 
 
 def _f(x: float | None) -> float | None:
@@ -84,6 +106,24 @@ def summary(result: EvaluationResult) -> dict[str, dict[str, dict[str, float | N
     return out
 
 
+def oracle_record(result: EvaluationResult, c: ConditionResult) -> dict[str, Any] | None:
+    """The oracle's cost and rewards on each road of condition ``c`` (None without it)."""
+    if result.oracle is None or not c.oracle:
+        return None
+    runs = c.oracle
+    seconds = [r.seconds for r in runs]
+    return {
+        **_jsonable(result.agent_info[result.oracle]["gains"]),
+        "seeds": [r.seed for r in runs],
+        "mean_reward": [_f(r.mean_reward) for r in runs],
+        "warm_start_mean_reward": [_f(r.warm_start_mean_reward) for r in runs],
+        "seconds": seconds,
+        "iterations": [r.iterations for r in runs],
+        "evaluations": [r.evaluations for r in runs],
+        "seconds_per_road": _f(sum(seconds) / len(seconds)),
+    }
+
+
 def to_dict(result: EvaluationResult) -> dict[str, Any]:
     """The JSON document (see the module docstring)."""
     return {
@@ -99,12 +139,17 @@ def to_dict(result: EvaluationResult) -> dict[str, Any]:
                 "road_class": c.road_class,
                 "speed_kmh": c.speed_kmh,
                 "roads_match": c.roads_match,
+                "active_bound_reward": _f(c.active_bound_reward),
+                "oracle": oracle_record(result, c),
                 "agents": {
-                    name: {m: st.to_dict() for m, st in c.stats[name].items()}
+                    name: {
+                        **{m: st.to_dict() for m, st in c.stats[name].items()},
+                        "gap_closed": _f(result.gap_closed(i, name)),
+                    }
                     for name in result.agents
                 },
             }
-            for c in result.conditions
+            for i, c in enumerate(result.conditions)
         ],
         "summary": summary(result),
     }
@@ -135,6 +180,8 @@ def _cell(result: EvaluationResult, st: Any, scale: float, is_ref: bool) -> str:
 def condition_markdown(result: EvaluationResult, index: int) -> str:
     """The markdown table of one condition."""
     c = result.conditions[index]
+    gap = result.oracle is not None
+    headers = [h for h, _ in TABLE_COLUMNS.values()] + (["gap closed"] if gap else [])
     lines = [
         f"### Road class {c.road_class}, {c.speed_kmh:g} km/h",
         "",
@@ -142,18 +189,41 @@ def condition_markdown(result: EvaluationResult, index: int) -> str:
         "the same roads for every agent); mean, with the change against passive in % "
         f"(* p < {ALPHA:g}, paired t-test).",
         "",
-        "| agent | " + " | ".join(h for h, _ in TABLE_COLUMNS.values()) + " |",
-        "|---|" + "---:|" * len(TABLE_COLUMNS),
+        "| agent | " + " | ".join(headers) + " |",
+        "|---|" + "---:|" * len(headers),
     ]
     for name in result.agents:
         cells = [
             _cell(result, c.stats[name][m], scale, name == result.reference)
             for m, (_, scale) in TABLE_COLUMNS.items()
         ]
+        if gap:
+            g = result.gap_closed(index, name)
+            cells.append("-" if g is None or not math.isfinite(g) else f"{g:.3f}")
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += ["", _bounds_markdown(result, c)]
     if not c.roads_match:
         lines += ["", "Warning: the agents did not all drive the same roads."]
     return "\n".join(lines) + "\n"
+
+
+def _bounds_markdown(result: EvaluationResult, c: ConditionResult) -> str:
+    """The oracle's definition and cost, and the active limit, of one condition."""
+    parts = []
+    rec = oracle_record(result, c)
+    if rec is not None:
+        parts.append(
+            f"gap closed = (R - R_passive) / (R_oracle - R_passive), R the mean reward per "
+            f"step; the oracle ({result.oracle}: the non-causal semi-active optimum, L-BFGS-B "
+            f"from {rec['warm_start']}'s commands, at most {rec['maxiter']} iterations) took "
+            f"{rec['seconds_per_road']:.1f} s per road."
+        )
+    bound = c.active_bound_reward
+    parts.append(
+        "Active limit (optimal active control, linear model): "
+        + ("not computed." if bound is None else f"{bound:.3f} reward/step.")
+    )
+    return " ".join(parts)
 
 
 def summary_markdown(result: EvaluationResult) -> str:
@@ -252,7 +322,11 @@ def episodes_csv(result: EvaluationResult) -> str:
 
 
 def save(result: EvaluationResult, out_dir: str | Path, plots: bool = True) -> list[Path]:
-    """Write :data:`RESULT_FILES` (and :data:`FIGURE_FILES`) into ``out_dir``, each atomically."""
+    """Write :data:`RESULT_FILES` (and :data:`FIGURE_FILES`) into ``out_dir``, each atomically.
+
+    With an oracle in the evaluation, also :data:`ORACLE_ACTIONS_FILE`: one (n_steps, 4)
+    float32 array of commands per episode, named ``{road_class}{speed_kmh:g}_{seed}``.
+    """
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out must be a directory, got the file {str(out)!r}")
@@ -266,8 +340,14 @@ def save(result: EvaluationResult, out_dir: str | Path, plots: bool = True) -> l
     for name, text in texts.items():
         atomic_write_text(out / name, text)
         written.append(out / name)
+    if result.oracle is not None:
+        arrays: dict[str, Any] = {}
+        for c in result.conditions:
+            arrays.update(oracle_actions(c.oracle, c.road_class, c.speed_kmh))
+        save_actions(out / ORACLE_ACTIONS_FILE, arrays)
+        written.append(out / ORACLE_ACTIONS_FILE)
     if plots:
-        plotters = (plot_metrics_vs_passive, plot_psd, plot_comfort_vs_tyre)
+        plotters = (plot_metrics_vs_passive, plot_psd, plot_comfort_vs_tyre, plot_reward_per_step)
         for name, fn in zip(FIGURE_FILES, plotters, strict=True):
             fig = fn(result)
             with atomic_path(out / name) as tmp:

@@ -7,11 +7,14 @@ writes it out (tables, CSV, JSON, figures).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from roadenv.evaluation.stats import MetricStats
+from roadenv.evaluation.stats import MetricStats, gap_closed
+
+if TYPE_CHECKING:
+    from roadenv.evaluation.oracle import OracleResult
 
 #: Name of the reference agent (nominal passive dampers).
 REFERENCE = "passive"
@@ -27,6 +30,11 @@ class ConditionResult:
         stats: agent -> metric -> :class:`MetricStats` against passive.
         psd: agent -> (f [Hz], PSD of the heave acceleration [(m/s^2)^2/Hz]).
         roads_match: every agent drove the same roads.
+        oracle: the oracle's solution on each road (episode i at index i), empty when
+            the oracle was not evaluated.
+        active_bound_reward: the active limit, the expected reward per step of the
+            optimal active controller for this condition (from the function passed to
+            ``evaluate(active_bound=...)``), None when not computed.
     """
 
     road_class: str
@@ -35,10 +43,27 @@ class ConditionResult:
     stats: dict[str, dict[str, MetricStats]] = field(default_factory=dict)
     psd: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     roads_match: bool = True
+    oracle: list[OracleResult] = field(default_factory=list)
+    active_bound_reward: float | None = None
 
     @property
     def label(self) -> str:
         return f"{self.road_class} {self.speed_kmh:g} km/h"
+
+    def gap_closed(self, agent: str, oracle: str | None, reference: str) -> float | None:
+        """The share of the gap from ``reference`` to ``oracle`` that ``agent`` closes.
+
+        ``(R_agent - R_ref) / (R_oracle - R_ref)`` with R the mean reward per step over
+        the episodes (the oracle runs on every road of the condition); None without an
+        oracle (see :func:`roadenv.evaluation.stats.gap_closed`).
+        """
+        if oracle is None:
+            return None
+        r = {
+            n: float(np.mean(self.per_episode[n]["mean_reward"]))
+            for n in (agent, oracle, reference)
+        }
+        return gap_closed(r[agent], r[reference], r[oracle])
 
 
 @dataclass
@@ -53,6 +78,7 @@ class EvaluationResult:
         env_options: env options shared by every agent.
         agent_info: agent -> {"class", "gains", "env_options"} for the record.
         reference: the reference agent's name.
+        oracle: the name of the oracle among ``agents`` (None if it was not evaluated).
     """
 
     conditions: list[ConditionResult]
@@ -62,6 +88,11 @@ class EvaluationResult:
     env_options: dict[str, Any]
     agent_info: dict[str, dict[str, Any]]
     reference: str = REFERENCE
+    oracle: str | None = None
+
+    def gap_closed(self, index: int, agent: str) -> float | None:
+        """``gap_closed`` of ``agent`` in condition ``index`` (None without an oracle)."""
+        return self.conditions[index].gap_closed(agent, self.oracle, self.reference)
 
     def condition(self, road_class: str, speed_kmh: float) -> ConditionResult:
         """The result of one condition (KeyError if it was not evaluated)."""

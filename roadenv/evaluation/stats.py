@@ -77,3 +77,17 @@ def summarize(x: np.ndarray, ref: np.ndarray | None) -> MetricStats:
     m_ref = float(np.mean(ref))
     pct = 100.0 * (m - m_ref) / abs(m_ref) if m_ref != 0.0 else math.nan
     return MetricStats(m, ci, pct, paired_p_value(x, ref))
+
+
+def gap_closed(r_agent: float, r_passive: float, r_oracle: float) -> float:
+    """The share of the semi-active gap an agent closes: ``(R_a - R_p) / (R_o - R_p)``.
+
+    R is the mean reward per step (higher is better) of the agent, of passive dampers
+    and of the oracle (the non-causal semi-active optimum) on the same roads: 0 is
+    passive, 1 the oracle, negative worse than passive. NaN when the oracle does not
+    beat passive (no gap to close).
+    """
+    gap = float(r_oracle) - float(r_passive)
+    if not gap > 0.0:
+        return math.nan
+    return (float(r_agent) - float(r_passive)) / gap
