@@ -146,7 +146,9 @@ def test_json_layout(result_two_conditions) -> None:
     assert [c["speed_kmh"] for c in doc["conditions"]] == [70.0, 50.0]
     for cond in doc["conditions"]:
         assert list(cond["agents"]) == ["passive", "skyhook", "lqr", "soft"]
+        assert cond["active_bound_reward"] is None and cond["oracle"] is None
         for agent, metrics in cond["agents"].items():
+            assert metrics.pop("gap_closed") is None  # no oracle in this evaluation
             assert set(metrics) == set(METRICS)
             for m, st in metrics.items():
                 assert set(st) == {"mean", "ci95", "vs_passive_pct", "p_value"}
@@ -200,6 +202,7 @@ def test_save_writes_every_file(tmp_path, result_two_conditions) -> None:
             "metrics_vs_passive.png",
             "body_acc_psd.png",
             "comfort_vs_tyre.png",
+            "reward_per_step.png",
         ]
     )
     for p in written:
