@@ -43,8 +43,8 @@ ORACLE = "oracle"
 #: Warm-start agent by default: the tuned clipped-optimal LQR (the best causal law
 #: without preview in docs/baselines.md).
 DEFAULT_WARM_START = "lqr"
-#: L-BFGS-B iterations by default: on C 70 km/h roads the reward per step is within
-#: about 0.05 % of its value at convergence (about 550 iterations) after 200.
+#: L-BFGS-B iterations by default: on 10 s roads at C 70 km/h the oracle holds 99.9 %
+#: of its improvement over lqr after 100-160 iterations (benchmarks/bench_oracle.py).
 DEFAULT_MAXITER = 200
 
 
@@ -64,6 +64,8 @@ class OracleResult:
         iterations: L-BFGS-B iterations.
         evaluations: reward-and-gradient evaluations.
         seconds: wall time of the optimisation (warm start and replay included).
+        history: (iterations,) the best episode reward seen after each iteration, over
+            the warm start's steps (its reward per step unless the episode length changed).
     """
 
     seed: int
@@ -77,6 +79,7 @@ class OracleResult:
     iterations: int
     evaluations: int
     seconds: float
+    history: np.ndarray
 
 
 def episode_key(road_class: str, speed_kmh: float, seed: int) -> str:
@@ -189,27 +192,29 @@ def solve_oracle(
     n = problem.n_steps
     r0 = problem.reward(a0)
     steps0 = problem.steps
-    best = {"reward": r0, "x": a0.astype(np.float64).ravel()}
+    best_reward, best_x = r0, a0.astype(np.float64).ravel()
 
     def cost(z: np.ndarray) -> tuple[float, np.ndarray]:
+        nonlocal best_reward, best_x
         r, g = problem.reward_and_gradient(z.reshape(n, 4))
-        if r > best["reward"]:
-            best["reward"] = r
-            best["x"] = z.copy()
+        if r > best_reward:
+            best_reward, best_x = r, z.copy()
         return -r / n, -g.ravel() / n  # minimise minus the reward per step
 
+    history: list[float] = []
     size = 4 * n
     res = minimize(
         cost,
-        best["x"].copy(),
+        best_x.copy(),
         jac=True,
         method="L-BFGS-B",
+        callback=lambda _: history.append(best_reward / steps0),
         bounds=Bounds(-np.ones(size), np.ones(size)),
-        options={"maxiter": int(maxiter), "maxcor": 20, "ftol": 1e-12, "gtol": 1e-12},
+        options={"maxiter": int(maxiter), "ftol": 1e-12, "gtol": 1e-12},
     )
     # The env's actions are float32: round the best point and keep it only if it still
     # beats the warm start (float32 itself, so exactly the reward r0 on replay).
-    a = np.asarray(best["x"], dtype=np.float32).reshape(n, 4)
+    a = np.asarray(best_x, dtype=np.float32).reshape(n, 4)
     r = problem.reward(a)
     if not r >= r0:
         a = a0.copy()
@@ -226,6 +231,7 @@ def solve_oracle(
         iterations=int(res.nit),
         evaluations=int(res.nfev),
         seconds=time.perf_counter() - t0,
+        history=np.array(history),
     )
 
 
@@ -331,8 +337,9 @@ class ReplayPolicy:
 
 def save_actions(path: Any, arrays: dict[str, np.ndarray]) -> None:
     """Write ``oracle_actions.npz`` (one (n_steps, 4) float32 array per episode) atomically."""
+    named: dict[str, Any] = {k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()}
     with atomic_path(path) as tmp:
-        np.savez(tmp, **{k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()})
+        np.savez(tmp, **named)
 
 
 def oracle_actions(results: Sequence[OracleResult], road_class: str, speed_kmh: float) -> dict:

@@ -214,9 +214,9 @@ def _bounds_markdown(result: EvaluationResult, c: ConditionResult) -> str:
     if rec is not None:
         parts.append(
             f"gap closed = (R - R_passive) / (R_oracle - R_passive), R the mean reward per "
-            f"step; the oracle ({result.oracle}: the non-causal semi-active optimum, L-BFGS-B "
-            f"from {rec['warm_start']}'s commands, at most {rec['maxiter']} iterations) took "
-            f"{rec['seconds_per_road']:.1f} s per road."
+            f"step; {result.oracle} = the non-causal semi-active optimum on each road "
+            f"(L-BFGS-B from {rec['warm_start']}'s commands, at most {rec['maxiter']} "
+            f"iterations), {rec['seconds_per_road']:.1f} s per road."
         )
     bound = c.active_bound_reward
     parts.append(
