@@ -7,9 +7,9 @@ prints per length:
     discrete adjoint backward; median of repeats) and of one forward alone;
 (b) the oracle solved from the tuned lqr's commands with L-BFGS-B to convergence (or
     ``--maxiter``): wall time, iterations, evaluations, the reward per step of lqr and
-    of the oracle, and the iteration after which the oracle holds 99.9 % of its final
-    improvement over lqr, and the reward per step after 50, 100 and 200 iterations
-    (the default budget of the harness is 200).
+    of the oracle, the reward per step after 50, 100 and 200 iterations, the
+    iteration after which the oracle holds 99.9 % of its final improvement over lqr,
+    and the wall time of a solution with the harness's default budget (200).
 
 The gradient costs a fixed time per control step (both sweeps are linear in the
 length); the iterations L-BFGS-B needs grow with the number of unknowns (4 per step),
@@ -22,7 +22,6 @@ so the wall time of a solution grows faster than linearly. Target: one gradient 
 from __future__ import annotations
 
 import argparse
-import statistics
 import time
 
 import numpy as np
@@ -30,13 +29,17 @@ import numpy as np
 import roadenv  # noqa: F401  (registers RoadRide-v0)
 from roadenv.envs.adjoint import EpisodeGradient
 from roadenv.envs.config import make_config
-from roadenv.evaluation.oracle import solve_oracle
+from roadenv.evaluation.oracle import DEFAULT_MAXITER, solve_oracle
 
 SEED = 24601
 
 
-def gradient_ms(seconds: float, repeats: int = 10) -> tuple[float, float]:
-    """Median wall time [ms] of one reward-and-gradient and of one reward alone."""
+def gradient_ms(seconds: float, repeats: int = 20) -> tuple[float, float]:
+    """Wall time [ms] of one reward-and-gradient and of one reward alone (best of repeats).
+
+    The best of the repeats, not their median: on a shared machine the spread is the
+    other jobs' load, not the code's.
+    """
     cfg = make_config(episode_seconds=seconds)
     problem = EpisodeGradient(cfg, SEED)
     a = np.random.default_rng(0).uniform(-1, 1, (cfg.n_steps, 4))
@@ -49,7 +52,7 @@ def gradient_ms(seconds: float, repeats: int = 10) -> tuple[float, float]:
         t0 = time.perf_counter()
         problem.reward(a)
         fwd.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(both), 1e3 * statistics.median(fwd)
+    return 1e3 * min(both), 1e3 * min(fwd)
 
 
 def main() -> None:
@@ -73,7 +76,8 @@ def main() -> None:
     )
     header = (
         f"{'length [s]':>10} {'road':>6} {'wall [s]':>9} {'iter':>5} {'evals':>6} "
-        f"{'lqr':>7} {'oracle':>7} {'at 50':>7} {'at 100':>7} {'at 200':>7} {'iter to 99.9 %':>15}"
+        f"{'lqr':>7} {'oracle':>7} {'at 50':>7} {'at 100':>7} {'at 200':>7} "
+        f"{'iter to 99.9 %':>15} {'wall at 200 [s]':>16}"
     )
     print(header)
     for s in lengths:
@@ -86,10 +90,11 @@ def main() -> None:
             )
             k = 1 + int(np.argmax(res.history >= target)) if res.history.size else 0
             at = [res.history[min(i, res.history.size) - 1] for i in (50, 100, 200)]
+            default = solve_oracle(cfg, seed, maxiter=DEFAULT_MAXITER)
             print(
                 f"{s:>10g} {seed:>6d} {res.seconds:>9.2f} {res.iterations:>5d} "
                 f"{res.evaluations:>6d} {res.warm_start_mean_reward:>7.3f} "
-                f"{res.mean_reward:>7.3f} {at[0]:>7.3f} {at[1]:>7.3f} {at[2]:>7.3f} {k:>15d}"
+                f"{res.mean_reward:>7.3f} {at[0]:>7.3f} {at[1]:>7.3f} {at[2]:>7.3f} {k:>15d} {default.seconds:>16.2f}"
             )
 
 

@@ -175,6 +175,7 @@ def solve_oracle(
         ValueError: a bad seed, maxiter, or warm start (before any work is done).
     """
     from scipy.optimize import Bounds, minimize
+    from threadpoolctl import threadpool_limits
 
     check_positive_int("maxiter", maxiter)
     t0 = time.perf_counter()
@@ -203,15 +204,18 @@ def solve_oracle(
 
     history: list[float] = []
     size = 4 * n
-    res = minimize(
-        cost,
-        best_x.copy(),
-        jac=True,
-        method="L-BFGS-B",
-        callback=lambda _: history.append(best_reward / steps0),
-        bounds=Bounds(-np.ones(size), np.ones(size)),
-        options={"maxiter": int(maxiter), "ftol": 1e-12, "gtol": 1e-12},
-    )
+    # L-BFGS-B's vector operations (a few thousand entries) in one BLAS thread: spread
+    # over threads they cost ten times more on a busy machine (the limit is lifted after).
+    with threadpool_limits(limits=1, user_api="blas"):
+        res = minimize(
+            cost,
+            best_x.copy(),
+            jac=True,
+            method="L-BFGS-B",
+            callback=lambda _: history.append(best_reward / steps0),
+            bounds=Bounds(-np.ones(size), np.ones(size)),
+            options={"maxiter": int(maxiter), "ftol": 1e-12, "gtol": 1e-12},
+        )
     # The env's actions are float32: round the best point and keep it only if it still
     # beats the warm start (float32 itself, so exactly the reward r0 on replay).
     a = np.asarray(best_x, dtype=np.float32).reshape(n, 4)
