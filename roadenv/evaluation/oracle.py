@@ -2,7 +2,7 @@
 
 Savaresi & Spelta (2007) bound semi-active performance by the non-causal optimum: the
 sequence of damper commands, each within the damper's range, that minimises the cost
-over the whole record with the road known beforehand. Here the cost is the episode's
+over the whole record with the road known beforehand. Here the criterion is the episode's
 reward (the env's own, with its configured weights, the default ones unless changed):
 
     maximise  R(a) = sum_k r_k(a)   over  a in [-1, 1]^(n_steps x 4)

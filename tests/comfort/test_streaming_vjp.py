@@ -52,4 +52,5 @@ def test_vjp_over_a_record_gives_the_impulse_response() -> None:
     grads[-1] = sos_filter_sample_vjp(sos, g_state, 1.0)  # y_K itself
     for k in range(n_steps - 2, -1, -1):
         grads[k] = sos_filter_sample_vjp(sos, g_state, 0.0)  # earlier outputs not priced
-    assert np.allclose(grads[::-1], h, rtol=1e-12, atol=1e-15)
+    # Round-off of 64 steps of the recursion: about 1e-14 of the largest entry.
+    assert np.abs(grads[::-1] - h).max() <= 1e-12 * np.abs(h).max()
