@@ -64,6 +64,10 @@ INFO_FIELDS: dict[str, tuple[str, int | slice]] = {
 }
 
 
+#: ``info["road_class"]`` of an episode on a measured road (``road_file``).
+MEASURED_ROAD = "measured"
+
+
 def info_arrays(core: ec.RideCore) -> dict[str, np.ndarray]:
     """Every info field for all envs, as arrays with a leading batch axis (copies)."""
     info = {name: getattr(core, src)[:, col].copy() for name, (src, col) in INFO_FIELDS.items()}
@@ -82,7 +86,11 @@ def info_row(core: ec.RideCore, b: int) -> dict[str, Any]:
         info[name] = v.copy() if isinstance(col, slice) else float(v)
     info["speed_kmh"] = float(core.pos[b, 1] * 3.6)
     info["payload_kg"] = float(core.payload[b])
-    info["road_class"] = core.config.road_classes[int(core.road_class_index[b])]
+    info["road_class"] = (
+        MEASURED_ROAD
+        if core.measured is not None
+        else core.config.road_classes[int(core.road_class_index[b])]
+    )
     info["liftoff"] = bool(core.flags[b, ec.F_LIFTOFF])
     info["overtravel"] = bool(core.flags[b, ec.F_OVERTRAVEL])
     return info

@@ -8,6 +8,7 @@ and a bad value is a ``ValueError`` naming the field and its range.
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,12 +19,24 @@ from roadenv._validation import (
     check_nonnegative,
     check_positive,
 )
+from roadenv.road.io import check_road_path
+from roadenv.road.obstacles import OBSTACLE_KINDS, Obstacle
 from roadenv.vehicle.params import ModelOptions, VehicleParams
 
 ROAD_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
 OBS_MODES = ("sensors", "full")
 COHERENCE_MODELS = ("ammon", "none", "full")
 MIN_ROAD_LENGTH = 100.0  # m, > 1 / n_min of the ISO band (90.9 m)
+#: Sides an obstacle of the env lies on; "random" is left or right, drawn each episode.
+OBSTACLE_SIDES = ("both", "left", "right", "random")
+#: Road kept free of obstacles at the end of an episode's stretch [m]: the stretch the
+#: rear wheels start on is one wheelbase long, and a step returns to the road's level
+#: over this metre before it (so the periodic road stays periodic).
+OBSTACLE_MARGIN = 1.0
+MAX_OBSTACLE_POSITION = 1e5  # m
+MIN_ROAD_JOINT = 1.0  # m: a shorter cross-fade is close to a jump
+#: Options of the random road, which a measured road (road_file) leaves at these values.
+RANDOM_ROAD_DEFAULTS: dict[str, Any] = {"road_class": "C", "coherence": "ammon", "compensate": True}
 
 
 @dataclass(frozen=True)
@@ -56,9 +69,78 @@ class RewardWeights:
                 check_nonnegative(f.name, value)
 
 
+@dataclass(frozen=True)
+class ObstacleSpec:
+    """One discrete obstacle of RoadRide-v0, placed on the road at every reset.
+
+    The shapes are those of :class:`roadenv.road.obstacles.Obstacle` (half-sine bump,
+    cosine hump, one-sided rectangular pothole, step). The position is a distance from
+    the front axle's start of the episode, so every episode meets the obstacle at
+    ``position / V`` (front wheels) and ``(position + wheelbase) / V`` (rear wheels).
+    Given to ``gym.make`` as a dict of these fields, e.g.
+    ``{"kind": "pothole", "position": (20, 120), "height": 0.04, "length": 0.4,
+    "side": "random"}``.
+    """
+
+    kind: str  # bump | hump | pothole | step
+    position: float | tuple[float, float]  # leading edge past the start [m], or (lo, hi) drawn
+    height: float  # bump / hump height > 0, pothole depth > 0, step height != 0 [m]
+    length: float  # bump / hump / pothole length > 0, step ramp >= 0 (0: a sharp joint) [m]
+    side: str = "both"  # both | left | right | random (left or right, drawn each episode)
+
+    def __post_init__(self) -> None:
+        check_choice("kind", self.kind, OBSTACLE_KINDS)
+        check_choice("side", self.side, OBSTACLE_SIDES)
+        if self.kind == "pothole" and self.side == "both":
+            raise ValueError(
+                'a pothole lies on one side: side must be "left", "right" or "random", '
+                f"got {self.side!r}"
+            )
+        lo, hi = _pair("position", self.position, 0.0, MAX_OBSTACLE_POSITION)
+        object.__setattr__(self, "position", (lo, hi) if _is_pair(self.position) else lo)
+        # The shape's own checks (height sign, length), on the first position it can take.
+        ob = self.obstacle(lo, "left" if self.side == "random" else self.side)
+        object.__setattr__(self, "height", ob.height)
+        object.__setattr__(self, "length", ob.length)
+
+    @property
+    def position_range(self) -> tuple[float, float]:
+        """(lo, hi) of the leading edge [m] (lo == hi for a fixed position)."""
+        return _pair("position", self.position, 0.0, MAX_OBSTACLE_POSITION)
+
+    @property
+    def reach(self) -> float:
+        """The farthest point of the obstacle from the start [m]: its highest position
+        plus its length (a step's ramp)."""
+        return self.position_range[1] + float(self.length)
+
+    def obstacle(self, position: float, side: str) -> Obstacle:
+        """The :class:`~roadenv.road.obstacles.Obstacle` at ``position`` on ``side``."""
+        return Obstacle(self.kind, position, self.height, self.length, side)
+
+
+def check_obstacle_reach(obstacles: tuple[ObstacleSpec, ...], stretch: float, what: str) -> None:
+    """Raise ValueError if an obstacle reaches beyond ``stretch`` metres from the start.
+
+    ``stretch`` is the road an episode may place obstacles on: the road's period less
+    the wheelbase the rear wheels start on and :data:`OBSTACLE_MARGIN`.
+    """
+    for i, spec in enumerate(obstacles):
+        if spec.reach > stretch + 1e-9:
+            raise ValueError(
+                f"obstacles[{i}] ({spec.kind}) must lie within {stretch:g} m of the start "
+                f"({what}); its position {spec.position!r} plus length {spec.length:g} m "
+                f"reaches {spec.reach:g} m"
+            )
+
+
+def _is_pair(value: Any) -> bool:
+    return isinstance(value, (tuple, list))
+
+
 def _pair(name: str, value: Any, lo: float, hi: float) -> tuple[float, float]:
     """A fixed value (a number) or a range (lo, hi) to draw from each episode."""
-    if isinstance(value, (tuple, list)):
+    if _is_pair(value):
         if len(value) != 2:
             raise ValueError(f"{name} must be a number or a (low, high) pair, got {value!r}")
         a = check_in_range(name, value[0], lo, hi)
@@ -83,6 +165,9 @@ class RideConfig:
     coherence: str = "ammon"  # left/right coherence model: ammon | none | full
     compensate: bool = True  # the seed paper's frequency compensation (eq. 20)
     road_dx: float = 0.05  # road grid spacing [m]; resolves n_max = 2.83 cycles/m
+    road_file: str | None = None  # a measured road (.crg, .csv, .npz) instead of the random one
+    road_joint: float = 5.0  # raised-cosine cross-fade where a measured road repeats [m]
+    obstacles: tuple[ObstacleSpec, ...] = ()  # discrete obstacles, placed every episode
     # --- vehicle ----------------------------------------------------------------------
     vehicle: VehicleParams = field(default_factory=VehicleParams)
     payload_kg: float | tuple[float, float] = 0.0  # added sprung mass, fixed or (lo, hi)
@@ -106,6 +191,7 @@ class RideConfig:
     overtravel: float = 0.05  # deflection this far past the bump stop ends the episode [m]
 
     def __post_init__(self) -> None:
+        self._check_road_file()
         classes = (self.road_class,) if isinstance(self.road_class, str) else self.road_class
         if not isinstance(classes, tuple) or not classes:
             raise ValueError(f"road_class must be one of {ROAD_CLASSES} or a tuple of them")
@@ -149,6 +235,50 @@ class RideConfig:
         _ = self.model_options  # validates tyre, travel_limit, damper_lag
         if self.n_steps < 1:
             raise ValueError("episode_seconds * control_hz must give at least one step")
+        self._check_obstacles()
+
+    def _check_road_file(self) -> None:
+        """road_file: None or the path of an existing road file; road_joint in its range."""
+        check_in_range("road_joint", self.road_joint, MIN_ROAD_JOINT, 1000.0)
+        if self.road_file is None:
+            return
+        if not isinstance(self.road_file, (str, os.PathLike)):
+            raise ValueError(
+                "road_file must be None or the path of a road file (.npz, .csv or .crg), "
+                f"got {type(self.road_file).__name__}"
+            )
+        path = os.fspath(self.road_file)
+        try:
+            check_road_path(path)
+        except ValueError as exc:
+            raise ValueError(f"road_file: {exc}") from exc
+        if not os.path.isfile(path):
+            raise ValueError(
+                f"road_file must be an existing road file, got {path!r} (no such file)"
+            )
+        object.__setattr__(self, "road_file", path)
+        given = [
+            f"{name}={getattr(self, name)!r}"
+            for name, default in RANDOM_ROAD_DEFAULTS.items()
+            if getattr(self, name) != default
+        ]
+        if given:
+            raise ValueError(
+                f"{', '.join(given)} describe(s) the random road; with road_file (a measured "
+                f"road) leave {', '.join(RANDOM_ROAD_DEFAULTS)} at their defaults"
+            )
+
+    def _check_obstacles(self) -> None:
+        """obstacles: a tuple of ObstacleSpec, each within the random road's stretch."""
+        obs = self.obstacles
+        if not isinstance(obs, tuple) or not all(isinstance(o, ObstacleSpec) for o in obs):
+            raise ValueError(
+                "obstacles must be a tuple of roadenv.envs.ObstacleSpec (gym.make also takes "
+                f"a list of dicts of its fields), got {obs!r}"
+            )
+        if self.road_file is None:  # a measured road is checked when it is loaded
+            stretch = self.road_length - self.vehicle.wheelbase - OBSTACLE_MARGIN
+            check_obstacle_reach(obs, stretch, "the random road less one wheelbase and 1 m")
 
     # --- derived ----------------------------------------------------------------------
     @property
@@ -189,7 +319,7 @@ class RideConfig:
 
     @property
     def road_length(self) -> float:
-        """Road needed per episode at the highest speed [m], with the wheelbase.
+        """Random road needed per episode at the highest speed [m], with the wheelbase.
 
         The preview does not lengthen it: the road is periodic, so a preview past its
         end reads its start, and the same seed gives the same road with or without a
@@ -214,11 +344,44 @@ def _replace_fields(option: str, base: Any, values: dict[str, Any]) -> Any:
     return dataclasses.replace(base, **values)
 
 
+def _obstacle_specs(value: Any) -> Any:
+    """``obstacles`` as a tuple of ObstacleSpec: each item an ObstacleSpec or a dict of its
+    fields (an unknown field is a TypeError listing the valid ones, a bad value a
+    ValueError naming ``obstacles[i]``). Anything else is left to RideConfig's check."""
+    if isinstance(value, (ObstacleSpec, dict)):
+        value = [value]
+    if not isinstance(value, (list, tuple)):
+        return value
+    names = [f.name for f in dataclasses.fields(ObstacleSpec)]
+    out = []
+    for i, item in enumerate(value):
+        if isinstance(item, dict):
+            unknown = sorted(set(item) - set(names))
+            if unknown:
+                raise TypeError(
+                    f"unknown field(s) {', '.join(map(repr, unknown))} in obstacles[{i}] of "
+                    f"RoadRide-v0; valid obstacle fields: {', '.join(names)}"
+                )
+            missing = [n for n in ("kind", "position", "height", "length") if n not in item]
+            if missing:
+                raise TypeError(
+                    f"obstacles[{i}] of RoadRide-v0 is missing field(s) {', '.join(missing)}; "
+                    f"an obstacle has the fields {', '.join(names)}"
+                )
+            try:
+                item = ObstacleSpec(**item)
+            except ValueError as exc:
+                raise ValueError(f"obstacles[{i}]: {exc}") from exc
+        out.append(item)
+    return tuple(out)
+
+
 def make_config(config: RideConfig | None = None, **kwargs: Any) -> RideConfig:
     """A RideConfig from an optional base and keyword overrides.
 
-    ``vehicle`` and ``reward`` may be given as dicts of their fields. An unknown name
-    is a TypeError that lists the valid ones.
+    ``vehicle`` and ``reward`` may be given as dicts of their fields, ``obstacles`` as a
+    list of dicts of :class:`ObstacleSpec`'s fields. An unknown name is a TypeError
+    that lists the valid ones.
     """
     base = config if config is not None else RideConfig()
     names = {f.name for f in dataclasses.fields(RideConfig)}
@@ -233,6 +396,8 @@ def make_config(config: RideConfig | None = None, **kwargs: Any) -> RideConfig:
     for key in ("vehicle", "reward"):
         if isinstance(kwargs.get(key), dict):
             kwargs[key] = _replace_fields(key, getattr(base, key), kwargs[key])
+    if "obstacles" in kwargs:
+        kwargs["obstacles"] = _obstacle_specs(kwargs["obstacles"])
     for key in ("road_class", "speed_kmh", "payload_kg"):
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])

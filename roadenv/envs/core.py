@@ -10,12 +10,22 @@ observation. The equations of motion are those of :mod:`roadenv.vehicle.core`
 :mod:`roadenv.road.lookup`, the damper command map :mod:`roadenv.vehicle.damper` and
 the static start :func:`roadenv.vehicle.model.static_road_gain`.
 
-Randomness: each episode draws its road class, speed, payload, sensor-noise seed and
-road (in that order) from the generator of its own env slot, so env ``i`` of a
-batch seeded ``s + i`` and a single env seeded ``s + i`` see the same episodes.
+Randomness: each episode draws its road class, speed, payload, sensor-noise seed,
+road (on a measured road: its start offset instead) and then the obstacles' positions
+and sides (in that order, each only when it varies) from the generator of its own
+env slot, so env ``i`` of a batch seeded ``s + i`` and a single env seeded ``s + i``
+see the same episodes, and a config without a measured road or obstacles draws what
+it drew before they existed.
 
-Per-env memory is dominated by the road buffer: two float32 tracks over the
-episode's length (about 4,000 samples each at the defaults, 32 kB per env).
+Roads. The random road is one periodic buffer per env (``road[b]``, two float32
+tracks over the episode's length: about 4,000 samples each at the defaults, 32 kB per
+env), which dominates the per-env memory. A measured road (``road_file``) is loaded
+once, made periodic by :func:`roadenv.road.loop.loop_road` (a raised-cosine joint),
+and shared: ``road`` is then a read-only view of one (2, M) copy with a zero stride
+over the envs, and each episode starts at its own offset ``start[b]`` on it. With
+obstacles on a measured road every env needs its own copy (B x 8 M bytes). The
+obstacles are sampled on the grid of the buffer, relative to the episode's start
+(:meth:`RideCore._place_obstacles`).
 """
 
 from __future__ import annotations
@@ -29,7 +39,7 @@ import numpy as np
 from roadenv._numba import serial_and_parallel
 from roadenv.comfort.iso2631 import weighting_sos
 from roadenv.comfort.streaming import sos_filter_sample
-from roadenv.envs.config import RideConfig
+from roadenv.envs.config import OBSTACLE_MARGIN, RideConfig, check_obstacle_reach
 from roadenv.envs.observation import (
     FULL_DAMPING,
     FULL_FILTER,
@@ -47,8 +57,12 @@ from roadenv.envs.observation import (
     SENSOR_CHANNELS,
     observation_channels,
 )
+from roadenv.road.io import load_four_wheel_road
 from roadenv.road.iso8608 import RoadSpectrum
 from roadenv.road.lookup import track_at, wheel_heights
+from roadenv.road.loop import loop_road
+from roadenv.road.obstacles import Obstacle, obstacle_tracks
+from roadenv.road.profile import FourWheelRoad
 from roadenv.road.synthesis import prepare_lr_synthesis
 from roadenv.vehicle import core as vc
 from roadenv.vehicle import damper
@@ -359,25 +373,39 @@ class RideCore:
         n_sec = self._sos.shape[0]
         self.channels = observation_channels(cfg)
         self.obs_dim = len(self.channels)
-        self.n_road = _road_samples(cfg.road_length, cfg.road_dx)
+        #: The measured road (periodic, its tracks as one read-only (2, M) float32 array),
+        #: or None for the random road.
+        self.measured: np.ndarray | None = None
+        if cfg.road_file is not None:
+            looped = measured_road(cfg)
+            tracks = np.stack([looped.left, looped.right]).astype(np.float32)
+            tracks.setflags(write=False)
+            self.measured = tracks
+            self.n_road = int(looped.n_samples)
+        else:
+            self.n_road = _road_samples(cfg.road_length, cfg.road_dx)
         self._opts = vc.pack_options(cfg.model_options)
         self._base_row = vc.param_row(cfg.vehicle)
         self._k = self._constants()
         self._scale = _SENSOR_SCALE.copy()
         # Static deflection under road offsets: q = K^-1 [0; K_t] z_road (any payload).
         self._static_gain = static_road_gain(cfg.vehicle)
-        self._synthesis = [
-            prepare_lr_synthesis(
-                RoadSpectrum.from_class(c),
-                cfg.coherence,
-                self.n_road,
-                cfg.road_dx,
-                cfg.compensate,
-                road_class=c,
-                track=cfg.vehicle.track,
-            )
-            for c in cfg.road_classes
-        ]
+        self._synthesis = (
+            []
+            if self.measured is not None
+            else [
+                prepare_lr_synthesis(
+                    RoadSpectrum.from_class(c),
+                    cfg.coherence,
+                    self.n_road,
+                    cfg.road_dx,
+                    cfg.compensate,
+                    road_class=c,
+                    track=cfg.vehicle.track,
+                )
+                for c in cfg.road_classes
+            ]
+        )
         # Per-env arrays.
         self.state = np.zeros((b, vc.N_STATE))
         self.c_act = np.zeros((b, 4))
@@ -385,7 +413,10 @@ class RideCore:
         self.wk = np.zeros((b, n_sec, 2))
         self.counters = np.zeros((b, 2), dtype=np.int64)
         self.params = np.tile(self._base_row, (b, 1))
-        self.road = np.zeros((b, 2, self.n_road), dtype=np.float32)
+        self.road = self._road_buffers()
+        self.start = np.zeros(b)  # front-axle distance at the episode's start [m]
+        #: The obstacles of each env's episode (positions from its start), as placed.
+        self.episode_obstacles: list[tuple[Obstacle, ...]] = [() for _ in range(b)]
         self.noise = np.ones(b, dtype=np.uint64)
         self.road_class_index = np.zeros(b, dtype=np.int64)
         self.payload = np.zeros(b)
@@ -428,12 +459,72 @@ class RideCore:
         k[C_TERMINAL] = TERMINAL_PENALTY_PER_STEP
         return k
 
+    @property
+    def road_period(self) -> float:
+        """Period of the road buffer [m] (the road repeats after it)."""
+        return self.n_road * self.config.road_dx
+
+    def _road_buffers(self) -> np.ndarray:
+        """The (B, 2, n_road) float32 road of every env: own buffers, or the shared view."""
+        b = self.batch_size
+        if self.measured is None:
+            return np.zeros((b, 2, self.n_road), dtype=np.float32)
+        if self.config.obstacles:
+            return np.empty((b, 2, self.n_road), dtype=np.float32)
+        return np.broadcast_to(self.measured, (b, 2, self.n_road))
+
+    def _place_obstacles(self, i: int) -> None:
+        """Draw env i's obstacles and add them to its road, relative to its start.
+
+        Each obstacle's position (if a range) and side (if ``"random"``) are drawn in
+        the order of ``config.obstacles``. The closed forms of
+        :mod:`roadenv.road.obstacles` are sampled at the grid points of the periodic
+        buffer, at their distance past the start, (x_k - start) mod period, so the
+        front wheels meet an obstacle at ``position`` past the start and the rear
+        wheels, reading the same tracks a wheelbase back, ``position + wheelbase``. A
+        step comes back to the road's level over the :data:`OBSTACLE_MARGIN` metre
+        before the stretch the rear wheels start on (the road stays periodic; no
+        wheel reaches it within an episode).
+        """
+        cfg = self.config
+        rng = self.rngs[i]
+        placed: list[Obstacle] = []
+        returns: list[Obstacle] = []
+        period = self.road_period
+        back = period - cfg.vehicle.wheelbase - OBSTACLE_MARGIN
+        for spec in cfg.obstacles:
+            lo, hi = spec.position_range
+            position = rng.uniform(lo, hi) if hi > lo else lo
+            side = ("left", "right")[int(rng.integers(2))] if spec.side == "random" else spec.side
+            ob = spec.obstacle(position, side)
+            placed.append(ob)
+            if ob.kind == "step":
+                returns.append(Obstacle("step", back, -ob.height, OBSTACLE_MARGIN, side))
+        x = np.mod(cfg.road_dx * np.arange(self.n_road) - self.start[i], period)
+        extra = obstacle_tracks(x, placed + returns)
+        base = self.measured if self.measured is not None else self.road[i]
+        self.road[i] = (base.astype(np.float64) + extra).astype(np.float32)
+        self.episode_obstacles[i] = tuple(placed)
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()
+        if self.measured is not None and not self.config.obstacles:
+            state["road"] = None  # the shared view: rebuilt, not copied B times
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        if self.road is None:
+            self.road = self._road_buffers()
+
     # ----------------------------------------------------------------------------------
     def reset(self, indices: Sequence[int] | np.ndarray | None = None) -> None:
         """Start new episodes in the given env slots (all by default).
 
         Draws from ``self.rngs[i]`` in a fixed order: road class, speed, payload,
-        noise seed, then the road itself.
+        noise seed, then the road itself (on a measured road: the start offset,
+        uniform over its period), then each obstacle's position and side (those
+        that vary).
         """
         cfg = self.config
         idx = np.arange(self.batch_size) if indices is None else np.asarray(indices, dtype=np.int64)
@@ -452,12 +543,18 @@ class RideCore:
             group = idx[self.road_class_index[idx] == ci]
             if group.size:
                 self.road[group] = synthesis.generate([self.rngs[i] for i in group], np.float32)
+        if self.measured is not None:
+            for i in idx:
+                self.start[i] = self.rngs[i].uniform(0.0, self.road_period)
+        if cfg.obstacles:
+            for i in idx:
+                self._place_obstacles(int(i))
         for i in idx:
             if self.payload[i] != 0.0:
                 self.params[i] = vc.param_row(cfg.vehicle.with_payload(float(self.payload[i])))
             else:
                 self.params[i] = self._base_row
-        self.pos[idx, 0] = 0.0
+        self.pos[idx, 0] = self.start[idx]
         self.counters[idx] = 0
         self.wk[idx] = 0.0
         self.c_act[idx] = cfg.vehicle.passive_damping
@@ -520,6 +617,37 @@ class RideCore:
         :func:`roadenv.vehicle.damper.damping_to_action` for this config's car."""
         v = self.config.vehicle
         return damper.damping_to_action(np.asarray(damping, dtype=float), v.c_min, v.c_max)
+
+
+def measured_road(config: RideConfig) -> FourWheelRoad:
+    """The measured road of ``config.road_file`` as the env drives it: periodic, on its grid.
+
+    The file is read by :func:`roadenv.road.io.load_four_wheel_road` at the env's
+    ``road_dx`` for the car's wheelbase and track (a .crg is evaluated at v =
+    +-track/2), then made periodic with a raised-cosine joint of ``road_joint`` metres
+    (:func:`roadenv.road.loop.loop_road`; a periodic .crg is kept as it is).
+
+    Raises:
+        ValueError: naming ``road_file`` (and the file): unreadable, bad or too short;
+            or naming ``obstacles[i]`` if one does not fit on its period.
+    """
+    cfg = config
+    if cfg.road_file is None:
+        raise ValueError("config.road_file is None: the config drives the random road")
+    try:
+        road = load_four_wheel_road(
+            cfg.road_file, wheelbase=cfg.vehicle.wheelbase, track=cfg.vehicle.track, dx=cfg.road_dx
+        )
+        looped = loop_road(road, cfg.road_joint)
+    except ValueError as exc:
+        raise ValueError(f"road_file: {exc}") from exc
+    check_obstacle_reach(
+        cfg.obstacles,
+        looped.period - cfg.vehicle.wheelbase - OBSTACLE_MARGIN,
+        f"the measured road's period {looped.period:g} m less one wheelbase and "
+        f"{OBSTACLE_MARGIN:g} m",
+    )
+    return looped
 
 
 def _road_samples(length: float, dx: float) -> int:
