@@ -29,9 +29,10 @@ COHERENCE_MODELS = ("ammon", "none", "full")
 MIN_ROAD_LENGTH = 100.0  # m, > 1 / n_min of the ISO band (90.9 m)
 #: Sides an obstacle of the env lies on; "random" is left or right, drawn each episode.
 OBSTACLE_SIDES = ("both", "left", "right", "random")
-#: Road kept free of obstacles at the end of an episode's stretch [m]: the stretch the
-#: rear wheels start on is one wheelbase long, and a step returns to the road's level
-#: over this metre before it (so the periodic road stays periodic).
+#: Road kept free of obstacles before the stretch the rear wheels start on (one
+#: wheelbase at the end of the periodic road) [m]: a step returns to the road's level
+#: over its first half (so the periodic road stays periodic), and the second half
+#: keeps the rear wheels' start clear of that return.
 OBSTACLE_MARGIN = 1.0
 MAX_OBSTACLE_POSITION = 1e5  # m
 MIN_ROAD_JOINT = 1.0  # m: a shorter cross-fade is close to a jump

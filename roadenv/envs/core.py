@@ -482,9 +482,10 @@ class RideCore:
         buffer, at their distance past the start, (x_k - start) mod period, so the
         front wheels meet an obstacle at ``position`` past the start and the rear
         wheels, reading the same tracks a wheelbase back, ``position + wheelbase``. A
-        step comes back to the road's level over the :data:`OBSTACLE_MARGIN` metre
-        before the stretch the rear wheels start on (the road stays periodic; no
-        wheel reaches it within an episode).
+        step comes back to the road's level over the first half of the
+        :data:`OBSTACLE_MARGIN` metre before the stretch the rear wheels start on (the
+        road stays periodic; no wheel reaches it within an episode, and the rear
+        wheels start at least half a metre from it).
         """
         cfg = self.config
         rng = self.rngs[i]
@@ -499,7 +500,7 @@ class RideCore:
             ob = spec.obstacle(position, side)
             placed.append(ob)
             if ob.kind == "step":
-                returns.append(Obstacle("step", back, -ob.height, OBSTACLE_MARGIN, side))
+                returns.append(Obstacle("step", back, -ob.height, 0.5 * OBSTACLE_MARGIN, side))
         x = np.mod(cfg.road_dx * np.arange(self.n_road) - self.start[i], period)
         extra = obstacle_tracks(x, placed + returns)
         base = self.measured if self.measured is not None else self.road[i]
