@@ -7,11 +7,16 @@ Examples::
     roadenv evaluate --agents passive,skyhook --model runs/ppo_0 --episodes 20 --out results/ppo
     roadenv evaluate --agents skyhook --road-class C --speed-kmh 70 \\
         --road-class D --speed-kmh 50 --out results/x
+    roadenv evaluate --agents all --model models/ppo --road-file scan.crg --speed-kmh 50 \\
+        --episodes 50 --out results/scan
 
 Conditions: ``--conditions CLASS:KMH,...`` or repeated ``--road-class``/``--speed-kmh``
 (paired in order; a single value of one pairs with every value of the other); default
-the paper's C at 70 km/h. Every name, model path and option is checked before any
-episode runs: a bad one is a one-line error (exit 2) and nothing is written.
+the paper's C at 70 km/h. ``--road-file PATH`` (repeatable) drives a measured road
+(.crg, or a measured .csv/.npz) instead, at each ``--speed-kmh`` (default 70): episode
+i of every agent starts at the same offset on it, drawn from seed + i. Every name,
+model path, road file and option is checked before any episode runs: a bad one is a
+one-line error (exit 2) and nothing is written.
 Writes OUT/results.md, results.csv, results.json, episodes.csv and two figures,
 each atomically, and prints the markdown tables.
 """
@@ -23,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from roadenv.evaluation.harness import DEFAULT_CONDITIONS, check_conditions, parse_conditions
+from roadenv.evaluation.results import is_road_file
 from roadenv.evaluation.seeds import check_evaluation_seeds
 
 
@@ -63,6 +69,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--speed-kmh", action="append", default=[], type=float, help="speed (repeatable)"
     )
     p.add_argument(
+        "--road-file",
+        action="append",
+        default=[],
+        metavar="PATH",
+        help="a measured road (.crg, or a measured .csv/.npz) instead of the random one, "
+        "driven at each --speed-kmh (repeatable); not with --road-class or --conditions",
+    )
+    p.add_argument(
         "--episode-seconds",
         type=float,
         default=None,
@@ -78,6 +92,15 @@ def conditions_from_args(args: argparse.Namespace) -> list[tuple[str, float]]:
     """The (class, speed) pairs of ``--conditions`` or ``--road-class``/``--speed-kmh``."""
     classes = [str(c).upper() for c in args.road_class]
     speeds = [float(v) for v in args.speed_kmh]
+    files = [str(f) for f in args.road_file]
+    if files:
+        if classes or args.conditions is not None:
+            raise ValueError("give either --road-file or --road-class/--conditions, not both")
+        for f in files:
+            if not is_road_file(f):
+                raise ValueError(f"--road-file must end in .crg, .csv or .npz, got {f!r}")
+        speeds = speeds or [DEFAULT_CONDITIONS[0][1]]
+        return check_conditions([(f, v) for f in files for v in speeds])
     if args.conditions is not None:
         if classes or speeds:
             raise ValueError("give either --conditions or --road-class/--speed-kmh, not both")

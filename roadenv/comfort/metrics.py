@@ -18,6 +18,7 @@ RIDE_METRICS: dict[str, tuple[str, str]] = {
     "pitch_rms": ("rad", "RMS pitch angle"),
     "tire_force_rms": ("N", "RMS dynamic tyre force"),
     "tire_load_rel_rms": ("-", "RMS dynamic tyre load / static tyre load"),
+    "tire_load_loss_max": ("-", "peak tyre-load loss: the largest drop of the tyre load below static, over static (1: the wheel lifts off)"),
     "deflection_rms": ("m", "RMS suspension deflection"),
     "deflection_max": ("m", "largest |suspension deflection|"),
     "lift_off_fraction": ("-", "share of samples with the dynamic tyre load at or below minus the static load"),

@@ -77,7 +77,7 @@ def plot_metrics_vs_passive(
         ax.set_xticks(x, [BAR_METRICS.get(m, m) for m in names], fontsize=8)
         ax.set_ylabel("change vs passive [%]")
         ax.set_title(
-            f"Road class {cond.road_class}, {cond.speed_kmh:g} km/h "
+            f"{cond.road_heading}, {cond.speed_kmh:g} km/h "
             f"({result.episodes} roads; lower is better)",
             fontsize=9,
         )
@@ -109,7 +109,7 @@ def plot_psd(result: EvaluationResult) -> Figure:
         ax.set_xlabel("frequency [Hz]")
         ax.set_ylabel("PSD of heave acc [(m/s²)²/Hz]")
         ax.set_title(
-            f"Body heave acceleration, road class {cond.road_class}, {cond.speed_kmh:g} km/h",
+            f"Body heave acceleration, {cond.road_title}, {cond.speed_kmh:g} km/h",
             fontsize=9,
         )
         ax.grid(which="both", alpha=0.3)
@@ -151,7 +151,7 @@ def plot_comfort_vs_tyre(result: EvaluationResult) -> Figure:
         ax.set_xlabel("RMS dynamic tyre load vs passive [%]")
         ax.set_ylabel("Wk-weighted RMS body acc vs passive [%]")
         ax.set_title(
-            f"Comfort against road holding, class {cond.road_class}, {cond.speed_kmh:g} km/h",
+            f"Comfort against road holding, {cond.road_title}, {cond.speed_kmh:g} km/h",
             fontsize=9,
         )
         ax.grid(alpha=0.3)

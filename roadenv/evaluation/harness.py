@@ -16,8 +16,9 @@ from typing import Any
 
 from agents import make_agent
 from roadenv.envs.config import RideConfig, make_config
+from roadenv.envs.core import measured_road
 from roadenv.envs.observation import LAYOUT_OPTIONS, observation_names
-from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult
+from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult, is_road_file
 from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
 from roadenv.evaluation.seeds import check_evaluation_seeds
 from roadenv.evaluation.stats import summarize
@@ -26,7 +27,7 @@ from roadenv.evaluation.stats import summarize
 #: control rate); every other option is the evaluation's, the same for all agents.
 POLICY_ENV_KEYS: tuple[str, ...] = LAYOUT_OPTIONS
 #: Options set by each condition, not by ``env_options``.
-CONDITION_KEYS: tuple[str, ...] = ("road_class", "speed_kmh")
+CONDITION_KEYS: tuple[str, ...] = ("road_class", "speed_kmh", "road_file")
 #: The paper's condition (seed paper section 7): ISO class C at 70 km/h.
 DEFAULT_CONDITIONS: tuple[tuple[str, float], ...] = (("C", 70.0),)
 
@@ -53,14 +54,26 @@ def parse_conditions(text: str) -> list[tuple[str, float]]:
     return check_conditions(out)
 
 
+def road_options(road: str) -> dict[str, str]:
+    """The env options of a condition's road: ``road_class`` for an ISO class, ``road_file``
+    for the path of a road file (.crg, .csv, .npz: a measured road)."""
+    return {"road_file": road} if is_road_file(road) else {"road_class": road}
+
+
 def check_conditions(conditions: Sequence[tuple[str, float]]) -> list[tuple[str, float]]:
-    """Validate (road class, speed) pairs with the env's own checks; no duplicates."""
+    """Validate (road, speed) pairs with the env's own checks; no duplicates.
+
+    A road is an ISO 8608 class or the path of a road file (a measured road, loaded
+    here once so that a bad file fails before any episode runs).
+    """
     out: list[tuple[str, float]] = []
     for item in conditions:
         if not isinstance(item, (tuple, list)) or len(item) != 2:
             raise ValueError(f"a condition must be a (road_class, speed_kmh) pair, got {item!r}")
         cls, v = str(item[0]), float(item[1])
-        make_config(road_class=cls, speed_kmh=v)
+        cfg = make_config(**road_options(cls), speed_kmh=v)
+        if cfg.road_file is not None:
+            measured_road(cfg)
         if (cls, v) in out:
             raise ValueError(f"condition {cls}:{v:g} is given twice")
         out.append((cls, v))
@@ -124,7 +137,7 @@ def _env_kwargs(
     return {
         **base,
         **agent_env_options(name, agent),
-        "road_class": road_class,
+        **road_options(road_class),
         "speed_kmh": speed_kmh,
     }
 
@@ -152,7 +165,10 @@ def evaluate(
         episodes: roads per agent and condition (all run at once in one vector env).
         seed: road seed of episode 0; episode i uses seed + i. Must not overlap the
             tuning seeds (1000..1999, :mod:`roadenv.evaluation.seeds`).
-        conditions: (ISO road class, speed km/h) pairs; default the paper's (C, 70).
+        conditions: (road, speed km/h) pairs; default the paper's (C, 70). A road is
+            an ISO 8608 class or the path of a road file (.crg, .csv, .npz): a
+            measured road, on which every agent starts its episode i at the same
+            offset (drawn from seed + i).
         env_options: RoadRide-v0 options for every agent (e.g. ``episode_seconds``,
             ``damper_lag``, ``sensor_noise``); not ``road_class``/``speed_kmh`` (set
             by the conditions). An agent's own ``env_options`` set only
@@ -182,6 +198,9 @@ def evaluate(
     order = [REFERENCE] + [n for n in pool if n != REFERENCE]
     # Validate every env configuration and binding before running anything.
     for cls, v in conds:
+        shared = make_config(**base, **road_options(cls), speed_kmh=v)
+        if shared.road_file is not None:
+            measured_road(shared)  # the file, and the obstacles on it
         for name in order:
             try:
                 cfg = make_config(**_env_kwargs(base, name, pool[name], cls, v))

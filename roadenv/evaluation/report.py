@@ -32,9 +32,11 @@ from roadenv.evaluation.rollout import METRICS
 TABLE_COLUMNS: dict[str, tuple[str, float]] = {
     "body_acc_weighted_rms": ("Wk RMS [m/s²]", 1.0),
     "vdv": ("VDV [m/s^1.75]", 1.0),
+    "body_acc_max": ("peak acc [m/s²]", 1.0),
     "roll_rms": ("roll RMS [mrad]", 1e3),
     "pitch_rms": ("pitch RMS [mrad]", 1e3),
     "tire_load_rel_rms": ("tyre load RMS [-]", 1.0),
+    "tire_load_loss_max": ("peak tyre-load loss [-]", 1.0),
     "deflection_rms": ("defl. RMS [mm]", 1e3),
     "bump_contacts": ("bump contacts", 1.0),
     "damper_energy": ("damper energy [kJ]", 1e-3),
@@ -136,7 +138,7 @@ def condition_markdown(result: EvaluationResult, index: int) -> str:
     """The markdown table of one condition."""
     c = result.conditions[index]
     lines = [
-        f"### Road class {c.road_class}, {c.speed_kmh:g} km/h",
+        f"### {c.road_heading}, {c.speed_kmh:g} km/h",
         "",
         f"{result.episodes} episodes per agent (road seeds {result.seed}..{result.seed + result.episodes - 1}, "
         "the same roads for every agent); mean, with the change against passive in % "

@@ -7,14 +7,21 @@ writes it out (tables, CSV, JSON, figures).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from roadenv.evaluation.stats import MetricStats
+from roadenv.road.io import ROAD_EXTENSIONS
 
 #: Name of the reference agent (nominal passive dampers).
 REFERENCE = "passive"
+
+
+def is_road_file(road: str) -> bool:
+    """Whether a condition's road names a road file (.crg, .csv, .npz), not an ISO class."""
+    return Path(str(road)).suffix.lower() in ROAD_EXTENSIONS
 
 
 @dataclass
@@ -22,7 +29,8 @@ class ConditionResult:
     """All agents on one (road class, speed) condition.
 
     Attributes:
-        road_class, speed_kmh: the condition.
+        road_class, speed_kmh: the condition: an ISO 8608 class (the random road), or
+            the path of a road file (a measured road, ``road_file``), and the speed.
         per_episode: agent -> metric -> (episodes,) values, episode i on road seed + i.
         stats: agent -> metric -> :class:`MetricStats` against passive.
         psd: agent -> (f [Hz], PSD of the heave acceleration [(m/s^2)^2/Hz]).
@@ -37,8 +45,30 @@ class ConditionResult:
     roads_match: bool = True
 
     @property
+    def measured(self) -> bool:
+        """Whether the condition drives a road file (a measured road)."""
+        return is_road_file(self.road_class)
+
+    @property
+    def road_name(self) -> str:
+        """The ISO class, or the road file's name."""
+        return Path(self.road_class).name if self.measured else self.road_class
+
+    @property
+    def road_title(self) -> str:
+        """``road class C`` or ``measured road NAME``, for titles."""
+        return (
+            f"measured road {self.road_name}" if self.measured else f"road class {self.road_class}"
+        )
+
+    @property
+    def road_heading(self) -> str:
+        """``Road class C`` or ``Measured road NAME``, for headings."""
+        return self.road_title[:1].upper() + self.road_title[1:]
+
+    @property
     def label(self) -> str:
-        return f"{self.road_class} {self.speed_kmh:g} km/h"
+        return f"{self.road_name} {self.speed_kmh:g} km/h"
 
 
 @dataclass

@@ -25,11 +25,13 @@ METRICS: dict[str, tuple[str, str]] = {
     "body_acc_weighted_rms": RIDE_METRICS["body_acc_weighted_rms"],
     "body_acc_rms": RIDE_METRICS["body_acc_rms"],
     "vdv": RIDE_METRICS["vdv"],
+    "body_acc_max": RIDE_METRICS["body_acc_max"],
     "roll_rms": RIDE_METRICS["roll_rms"],
     "pitch_rms": RIDE_METRICS["pitch_rms"],
     "tire_force_rms": ("N", "RMS dynamic tyre force, mean of the four corners"),
     **{f"tire_force_rms_{c}": ("N", f"RMS dynamic tyre force, {c}") for c in CORNERS},
     "tire_load_rel_rms": ("-", "RMS dynamic / static tyre load, mean of the four corners"),
+    "tire_load_loss_max": (RIDE_METRICS["tire_load_loss_max"][0], "peak tyre-load loss: max over time and the four wheels of max(0, -dynamic / static tyre load) (1: lift-off)"),
     "deflection_rms": ("m", "RMS suspension deflection, mean of the four corners"),
     "deflection_max": ("m", "largest |suspension deflection| over the four corners"),
     "bump_contacts": ("count", "bump-stop contact events: steps at which a wheel's bump force becomes nonzero, summed over wheels"),
@@ -72,9 +74,14 @@ def env_for(episodes: int, env_kwargs: Mapping[str, Any]) -> Any:
 
 
 def _road_digest(env: Any) -> str:
+    """A hash of the roads and the start offsets of the episodes just reset."""
     import hashlib
 
-    return hashlib.sha1(np.ascontiguousarray(env.core.road).tobytes()).hexdigest()[:16]
+    core = env.core
+    road = core.road[:1] if core.road.strides[0] == 0 else core.road  # a shared road: once
+    h = hashlib.sha1(np.ascontiguousarray(road).tobytes())
+    h.update(np.ascontiguousarray(core.start).tobytes())
+    return h.hexdigest()[:16]
 
 
 def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
@@ -113,6 +120,8 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
     s_rel2 = np.zeros((n, 4))
     s_d2 = np.zeros((n, 4))
     d_max = np.zeros(n)
+    acc_max = np.zeros(n)
+    loss_max = np.zeros(n)  # largest (static - tyre load) / static, never below 0
     contacts = np.zeros(n)
     s_reward = np.zeros(n)
     s_energy = np.zeros(n)
@@ -133,11 +142,14 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
         aw_rec[t] = mf * aw
         acc = info["body_acc"]
         s_acc2 += mf * acc**2
+        acc_max = np.where(m, np.maximum(acc_max, np.abs(acc)), acc_max)
         s_roll2 += mf * info["roll"] ** 2
         s_pitch2 += mf * info["pitch"] ** 2
         tf = info["tire_force"]
         s_tf2 += mf[:, None] * tf**2
-        s_rel2 += mf[:, None] * (tf / static) ** 2
+        rel = tf / static
+        s_rel2 += mf[:, None] * rel**2
+        loss_max = np.where(m, np.maximum(loss_max, -rel.min(axis=1)), loss_max)
         d = info["deflection"]
         s_d2 += mf[:, None] * d**2
         d_max = np.where(m, np.maximum(d_max, np.abs(d).max(axis=1)), d_max)
@@ -163,6 +175,7 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
         "body_acc_weighted_rms": np.sqrt(s_aw2 / k),
         "body_acc_rms": np.sqrt(s_acc2 / k),
         "vdv": np.asarray(vdv_of_weighted(aw_rec, fs, axis=0), dtype=np.float64).reshape(n),
+        "body_acc_max": acc_max,
         "roll_rms": np.sqrt(s_roll2 / k),
         "pitch_rms": np.sqrt(s_pitch2 / k),
     }
@@ -171,6 +184,7 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
     for i, c in enumerate(CORNERS):
         metrics[f"tire_force_rms_{c}"] = tf_rms[:, i]
     metrics["tire_load_rel_rms"] = np.sqrt(s_rel2 / k[:, None]).mean(axis=1)
+    metrics["tire_load_loss_max"] = loss_max
     metrics["deflection_rms"] = np.sqrt(s_d2 / k[:, None]).mean(axis=1)
     metrics["deflection_max"] = d_max
     metrics["bump_contacts"] = contacts

@@ -291,6 +291,8 @@ def ride_metrics(response: Response, *, skip: float = 0.0) -> dict[str, Any]:
         pitch_rms, roll_rms: [rad] (Table 2's alpha_rms, beta_rms);
         tire_force_rms: RMS dynamic tyre force, four values FL FR RL RR [N] (Ft_rms);
         tire_load_rel_rms: tire_force_rms / static load, four values [-];
+        tire_load_loss_max: peak tyre-load loss, max(0, -tire_force / static load)
+            over the record, four values [-] (1: the wheel lifts off);
         deflection_rms: RMS suspension deflection, four values [m];
         deflection_max: peak |deflection|, four values [m];
         lift_off_fraction: share of samples with tire_force <= -static load, four values;
@@ -315,6 +317,7 @@ def ride_metrics(response: Response, *, skip: float = 0.0) -> dict[str, Any]:
         "roll_rms": float(_rms(win.roll)),
         "tire_force_rms": _rms(win.tire_force).tolist(),
         "tire_load_rel_rms": (_rms(win.tire_force) / win.static_load).tolist(),
+        "tire_load_loss_max": np.maximum(0.0, np.max(-win.tire_force / load, axis=1)).tolist(),
         "deflection_rms": _rms(win.deflection).tolist(),
         "deflection_max": np.max(np.abs(win.deflection), axis=1).tolist(),
         "lift_off_fraction": np.mean(win.tire_force <= -load, axis=1).tolist(),
