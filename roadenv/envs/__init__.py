@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from roadenv.envs.config import RewardWeights, RideConfig, make_config
+from roadenv.envs.config import ObstacleSpec, RewardWeights, RideConfig, make_config
 
 if TYPE_CHECKING:
     from roadenv.envs.core import RideCore
@@ -17,6 +17,7 @@ if TYPE_CHECKING:
     from roadenv.envs.vector import RoadRideVectorEnv
 
 __all__ = [
+    "ObstacleSpec",
     "RewardWeights",
     "RideConfig",
     "RideCore",

@@ -24,7 +24,10 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     profile one wheelbase later, left and right tied by Ammon's coherence, and the
     paper's frequency compensation (eq. 20) so that all four tracks keep the ISO
     spectrum. The agent sets the four damper coefficients every control step.
-    Default condition: ISO class C at 70 km/h, the paper's.
+    Default condition: ISO class C at 70 km/h, the paper's. `road_file=` drives a
+    measured road instead (OpenCRG `.crg`, or a measured `.csv`/`.npz`), and
+    `obstacles=` adds discrete obstacles (bumps, humps, potholes, steps) on top of
+    either road (see "Measured roads and obstacles" below).
 
     ## Action Space
 
@@ -95,7 +98,8 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Starting State
 
-    At rest in static equilibrium on the road under the wheels, front axle at x = 0;
+    At rest in static equilibrium on the road under the wheels, front axle at x = 0
+    (on a measured road: at the episode's start offset);
     dampers at their nominal passive coefficients; comfort filter at zero.
 
     ## Episode End
@@ -117,8 +121,27 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `preview_points=0`, `preview_distance=5.0`, `preview_rear=False`,
     `episode_seconds=10`, `control_hz=100`, `substeps=2` (RK4 physics at 200 Hz),
     `reward=RewardWeights(...)` or a dict of its fields,
-    `vehicle=VehicleParams(...)` or a dict. `render_mode="rgb_array"` draws a side
-    and a rear view of the car over the road with the four coefficients.
+    `vehicle=VehicleParams(...)` or a dict, `road_file=None`, `road_joint=5.0`,
+    `obstacles=()` (a list of dicts of `ObstacleSpec`'s fields).
+    `render_mode="rgb_array"` draws a side and a rear view of the car over the road
+    with the four coefficients.
+
+    ## Measured roads and obstacles
+
+    `road_file=PATH` loads the road once (at `road_dx`, the tracks at +-track/2 of a
+    `.crg`), makes it periodic with a raised-cosine cross-fade of `road_joint` metres
+    between its end and its start (height and slope continuous; a periodic `.crg` is
+    kept as it is) and shares one read-only copy between all envs. Each episode
+    starts at an offset drawn uniformly over the road's period from `np_random`
+    (after the speed, payload and noise draws); a road shorter than an episode is
+    driven round again. The random road's options (`road_class`, `coherence`,
+    `compensate`) keep their defaults with it.
+    `obstacles=[{"kind": "pothole", "position": (20, 150), "height": 0.04,
+    "length": 0.5, "side": "random"}, ...]`: each obstacle's leading edge lies
+    `position` metres past the front axle's start (a `(low, high)` range is drawn
+    each episode, like a `"random"` side, left or right), on the shapes of
+    `roadenv.road.obstacles`; the rear wheels meet it one wheelbase later. See
+    `docs/road.md`.
 
     ## Version History
 
