@@ -9,11 +9,12 @@ Prints, in one run (ratios are what to compare across machines):
 (c) SB3's training-loop view: our SB3 VecEnv with 16 envs against SB3's DummyVecEnv
     over 16 single envs;
 (d) resident memory of the native vector env with 4,096 envs after a reset and a
-    step (in a fresh subprocess).
+    step (in a fresh subprocess), on the random road and on a 1 km measured road
+    (one shared copy of the road, an offset per env).
 
 Random actions are drawn in bulk before timing (``action_space.sample()`` alone costs
 more than a step of the env). Targets on a 2-core machine: (a) >= 50,000 steps/s,
-(b) >= 2,000,000 env-steps/s, (d) < 1 GB.
+(b) >= 2,000,000 env-steps/s, (d) < 1 GB on either road.
 
     python benchmarks/bench_env.py [--quick]
 """
@@ -24,7 +25,9 @@ import argparse
 import os
 import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -93,22 +96,24 @@ def sb3_rates(n_envs: int, n_steps: int) -> tuple[float, float]:
 
 
 _RSS_CODE = """
-import gymnasium as gym, numpy as np, roadenv
-venv = gym.make_vec("RoadRide-v0", num_envs=4096, vectorization_mode="vector_entry_point")
+import sys, gymnasium as gym, numpy as np, roadenv
+kwargs = {"road_file": sys.argv[1]} if len(sys.argv) > 1 else {}
+venv = gym.make_vec("RoadRide-v0", num_envs=4096, vectorization_mode="vector_entry_point", **kwargs)
 venv.reset(seed=0)
 venv.step(np.zeros((4096, 4), dtype=np.float32))
 for line in open("/proc/self/status"):
     if line.startswith(("VmRSS", "VmHWM")):
         print(line.split()[0], int(line.split()[1]) / 1024.0)
 core = venv.unwrapped.core
-print("arrays", sum(v.nbytes for v in vars(core).values() if isinstance(v, np.ndarray)) / 2**20)
+from numpy.lib.array_utils import byte_bounds
+held = [hi - lo for lo, hi in (byte_bounds(v) for v in vars(core).values() if isinstance(v, np.ndarray))]
+print("arrays", sum(held) / 2**20)
 """
 
 
-def vector_env_memory() -> dict[str, float]:
-    res = subprocess.run(
-        [sys.executable, "-c", _RSS_CODE], capture_output=True, text=True, check=True
-    )
+def vector_env_memory(road_file: str | None = None) -> dict[str, float]:
+    argv = [sys.executable, "-c", _RSS_CODE] + ([road_file] if road_file else [])
+    res = subprocess.run(argv, capture_output=True, text=True, check=True)
     return {k.rstrip(":"): float(v) for k, v in (line.split() for line in res.stdout.splitlines())}
 
 
@@ -136,6 +141,22 @@ def main() -> None:
         f"(d) native vector env, N = 4096: resident {mem['VmRSS']:.0f} MB "
         f"(peak {mem['VmHWM']:.0f} MB), of which env arrays {mem['arrays']:.0f} MB"
     )
+    with tempfile.TemporaryDirectory() as tmp:
+        mem = vector_env_memory(str(write_measured_road(Path(tmp) / "road_1km.csv")))
+    print(
+        f"    the same on a 1 km measured road: resident {mem['VmRSS']:.0f} MB "
+        f"(peak {mem['VmHWM']:.0f} MB), of which env arrays {mem['arrays']:.0f} MB"
+    )
+
+
+def write_measured_road(path: Path) -> Path:
+    """A 1 km class C road written as a measured two-track CSV (x, z_left, z_right)."""
+    from roadenv.road import generate_road
+
+    road = generate_road(0, road_class="C", length_m=1000.0, dx=0.05)
+    rows = np.column_stack([road.x, road.left, road.right])
+    np.savetxt(path, rows, delimiter=",", header="x,z_left,z_right", comments="")
+    return path
 
 
 if __name__ == "__main__":

@@ -54,7 +54,7 @@ def parse_conditions(text: str) -> list[tuple[str, float]]:
     return check_conditions(out)
 
 
-def road_options(road: str) -> dict[str, str]:
+def road_options(road: str) -> dict[str, Any]:
     """The env options of a condition's road: ``road_class`` for an ISO class, ``road_file``
     for the path of a road file (.crg, .csv, .npz: a measured road)."""
     return {"road_file": road} if is_road_file(road) else {"road_class": road}

@@ -152,3 +152,19 @@ def test_cli_bad_road_files(tmp_path: Path, capsys, path: str, message: str) -> 
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and message in err
     assert not out.exists()
+
+
+def test_simulate_reports_the_peak_tyre_load_loss_per_corner() -> None:
+    from roadenv.road import generate_profile
+    from roadenv.road.obstacles import Obstacle, add_obstacles_to_profile
+    from roadenv.vehicle.simulate import ride_metrics, simulate
+
+    profile = generate_profile(2, "C", 50.0, 3.0, 500.0)
+    pothole = Obstacle("pothole", 20.0, 0.04, 0.5, "right")
+    response = simulate(add_obstacles_to_profile(profile, [pothole], 2.97), 2300.0)
+    m = ride_metrics(response)
+    by_hand = [
+        max(0.0, float(np.max(-response.tire_force[i] / response.static_load[i]))) for i in range(4)
+    ]
+    assert m["tire_load_loss_max"] == pytest.approx(by_hand, rel=1e-15)
+    assert by_hand[1] > by_hand[0]  # the pothole is on the right
