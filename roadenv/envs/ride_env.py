@@ -94,7 +94,8 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     its coefficient applied, is in `info` (`reward_comfort`, ...), with the raw
     signals for episode ride metrics: `weighted_acc`, `body_acc`, `pitch`, `roll`,
     `tire_force` (4), `deflection` (4), `bump_force` (4), `damper_energy` (J this
-    step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`, `road_class`.
+    step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`, `road_class`
+    (`"measured"` on a `road_file`).
 
     ## Starting State
 
