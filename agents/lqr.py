@@ -84,6 +84,87 @@ def force_input_matrix(p: VehicleParams) -> np.ndarray:
     return np.vstack([t.T, -np.eye(4)])
 
 
+@dataclass(frozen=True)
+class RewardOutputs:
+    """The reward's quadratic terms as linear outputs of the car, the road and the force.
+
+    ``y = Cx x + Cz z_r + Du F`` with ``x = [xi, q']`` the state relative to the static
+    equilibrium on the road under the wheels ``z_r`` (4) and ``F`` (4) the body force per
+    corner; the cost is ``y^T diag(weights) y``. Rows: heave acceleration [m/s^2], roll
+    [rad], the four dynamic tyre loads over the static ones [-], the four deflections
+    over the travel limit [-]. ``Cz`` holds the road's part of the absolute roll, tyre
+    load and deflection (the reward's terms); without it (``Cz`` ignored) they are
+    relative to the static equilibrium on the current road (the terms of
+    :func:`design_lqr`). The heave acceleration has no road part: ``M q'' = -K xi + B_F F``.
+    """
+
+    Cx: np.ndarray
+    Cz: np.ndarray
+    Du: np.ndarray
+    weights: np.ndarray
+
+    #: Row of each reward term (the comfort row is the heave acceleration, Wk-weighted by
+    #: the env before squaring).
+    TERMS = {
+        "comfort": slice(0, 1),
+        "roll": slice(1, 2),
+        "tyre": slice(2, 6),
+        "travel": slice(6, 10),
+    }
+
+
+def reward_outputs(
+    p: VehicleParams,
+    reward: RewardWeights,
+    travel_limit: float,
+    comfort_gain: float = 1.0,
+) -> RewardOutputs:
+    """The outputs and weights of the reward's quadratic terms (the env's ``_end_of_step``).
+
+    ``comfort_gain`` multiplies the comfort weight ``w_c / ref_c^2``; the other weights
+    are the reward's: ``w_r / ref_r^2`` on the roll and ``w / 4 / ref^2`` on each of the
+    four tyre loads and deflections (the reward's mean over the corners).
+    """
+    check_positive("travel_limit", travel_limit)
+    check_nonnegative("comfort_gain", comfort_gain)
+    minv = np.linalg.inv(mass_matrix(p))
+    t = corner_matrix(p)
+    a = state_space(p, damping=np.zeros(4)).A
+    g = static_gain(p)
+    b = np.zeros((14, 4))
+    b[7:, :] = minv @ force_input_matrix(p)
+    cx = np.zeros((10, 14))
+    cz = np.zeros((10, 4))
+    du = np.zeros((10, 4))
+    cx[0] = a[7]  # heave acceleration [m/s^2]
+    du[0] = b[7]
+    cx[1, 2] = 1.0  # roll = xi_roll + (G z_r)_roll
+    cz[1] = g[2]
+    f0 = p.static_tyre_load
+    kt = p.tyre_stiffness
+    for i in range(4):
+        # Dynamic tyre load k_t (z_r - z_u) / F_static, z_u = xi_u + (G z_r)_u.
+        cx[2 + i, 3 + i] = -kt[i] / f0[i]
+        cz[2 + i] = kt[i] / f0[i] * (np.eye(4)[i] - g[3 + i])
+        # Deflection d = T q_b - z_u over the limit.
+        cx[6 + i, :3] = t[i] / travel_limit
+        cx[6 + i, 3 + i] = -1.0 / travel_limit
+        cz[6 + i] = (t[i] @ g[:3] - g[3 + i]) / travel_limit
+    weights = np.array(
+        [comfort_gain * reward.comfort / reward.comfort_ref**2, reward.roll / reward.roll_ref**2]
+        + [0.25 * reward.tyre / reward.tyre_ref**2] * 4
+        + [0.25 * reward.travel / reward.travel_ref**2] * 4
+    )
+    return RewardOutputs(cx, cz, du, weights)
+
+
+def static_gain(p: VehicleParams) -> np.ndarray:
+    """G = K^-1 [0; K_t] (7, 4): the static response of q to the road heights."""
+    kt = np.zeros((7, 4))
+    kt[3:, :] = np.diag(p.tyre_stiffness)
+    return np.linalg.solve(stiffness_matrix(p), kt)
+
+
 def design_lqr(
     p: VehicleParams | None = None,
     reward: RewardWeights | None = None,
@@ -107,46 +188,16 @@ def design_lqr(
     check_nonnegative("comfort_gain", comfort_gain)
     check_positive("control_weight", control_weight)
     minv = np.linalg.inv(mass_matrix(p))
-    t = corner_matrix(p)
-    b_f = force_input_matrix(p)
     # The plain model without passive damping (C = 0): the damper force is the input.
     a = state_space(p, damping=np.zeros(4)).A
     b = np.zeros((14, 4))
-    b[7:, :] = minv @ b_f
-    kt = np.zeros((7, 4))
-    kt[3:, :] = np.diag(p.tyre_stiffness)
-    g = np.linalg.solve(stiffness_matrix(p), kt)
+    b[7:, :] = minv @ force_input_matrix(p)
+    g = static_gain(p)
     e = np.zeros((14, 4))
     e[:7, :] = -g
-    # Cost outputs y = Cy x + Dy F with weights W.
-    rows: list[np.ndarray] = []
-    drows: list[np.ndarray] = []
-    weights: list[float] = []
-    rows.append(a[7])  # heave acceleration [m/s^2]
-    drows.append(b[7])
-    weights.append(comfort_gain * w.comfort / w.comfort_ref**2)
-    roll = np.zeros(14)
-    roll[2] = 1.0  # roll relative to the road's static roll [rad]
-    rows.append(roll)
-    drows.append(np.zeros(4))
-    weights.append(w.roll / w.roll_ref**2)
-    f0 = p.static_tyre_load
-    for i in range(4):
-        tyre = np.zeros(14)
-        tyre[3 + i] = -p.tyre_stiffness[i] / f0[i]  # dynamic / static tyre load
-        rows.append(tyre)
-        drows.append(np.zeros(4))
-        weights.append(0.25 * w.tyre / w.tyre_ref**2)
-    for i in range(4):
-        travel = np.zeros(14)
-        travel[:3] = t[i] / travel_limit  # deflection d = T q_b - z_u, over the limit
-        travel[3 + i] = -1.0 / travel_limit
-        rows.append(travel)
-        drows.append(np.zeros(4))
-        weights.append(0.25 * w.travel / w.travel_ref**2)
-    cy = np.vstack(rows)
-    dy = np.vstack(drows)
-    wy = np.diag(weights)
+    # Cost outputs y = Cy x + Dy F with weights W, relative to the static equilibrium.
+    out = reward_outputs(p, w, travel_limit, comfort_gain)
+    cy, dy, wy = out.Cx, out.Du, np.diag(out.weights)
     q = cy.T @ wy @ cy
     n = cy.T @ wy @ dy
     r = dy.T @ wy @ dy + control_weight / FORCE_SCALE**2 * np.eye(4)
@@ -155,6 +206,15 @@ def design_lqr(
     pmat = solve_continuous_are(a, b, q, r, s=n)
     gain = np.linalg.solve(r, b.T @ pmat + n.T)
     return LQRDesign(a, b, e, q, r, n, pmat, gain, g)
+
+
+def clipped_optimal(force: np.ndarray, v_r: np.ndarray, c_min: float, c_max: float) -> np.ndarray:
+    """Damper coefficients (n, 4) for desired body forces ``force`` (+ up) at rates ``v_r``.
+
+    The damper's strut force is ``f = -F = c v_r``: ``c = clip(-F / v_r, c_min, c_max)``
+    where ``F v_r < 0`` (the force is dissipative), else ``c_min`` (Tseng & Hrovat 1990).
+    """
+    return clipped_ratio(-force, v_r, c_min, c_max, force * v_r < 0.0)
 
 
 class ClippedLQR(Controller):
@@ -212,7 +272,6 @@ class ClippedLQR(Controller):
         return rates[:, :3] @ self._t.T - rates[:, 3:7]
 
     def damping(self, read: np.ndarray) -> np.ndarray:
-        force = self.desired_force(read)
-        v_r = self.damper_rate(read)
-        # The damper's strut force is f = -F = c v_r: realisable where F* v_r < 0.
-        return clipped_ratio(-force, v_r, self.c_min, self.c_max, force * v_r < 0.0)
+        return clipped_optimal(
+            self.desired_force(read), self.damper_rate(read), self.c_min, self.c_max
+        )

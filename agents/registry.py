@@ -9,7 +9,9 @@ from typing import Any
 
 from agents import laws
 from agents.base import Controller, LayoutSource
+from agents.kalman import LQRKF, PreviewLQRKF
 from agents.lqr import ClippedLQR
+from agents.preview import PreviewLQR
 
 #: Where ``roadenv tune`` writes the tuned gains and :func:`make_agent` reads them.
 TUNED_GAINS_PATH = Path(__file__).with_name("tuned_gains.json")
@@ -28,6 +30,9 @@ AGENTS: dict[str, type[Controller]] = {
         laws.ADD,
         laws.SkyhookADD,
         ClippedLQR,
+        PreviewLQR,
+        LQRKF,
+        PreviewLQRKF,
     )
 }
 
@@ -38,6 +43,9 @@ GAIN_NAMES: dict[str, tuple[str, ...]] = {
     "hybrid": ("alpha", "gain"),
     "sh_add": ("alpha",),
     "lqr": ("comfort_gain", "control_weight"),
+    "preview_lqr": ("comfort_gain", "control_weight"),
+    "lqr_kf": ("comfort_gain", "control_weight"),
+    "preview_lqr_kf": ("comfort_gain", "control_weight"),
 }
 
 
