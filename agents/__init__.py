@@ -12,9 +12,12 @@ and the ``env_options`` that reproduce them::
     sky = make_agent("skyhook", env)              # tuned gains from agents/tuned_gains.json
     sky = make_agent("skyhook", env, c_sky=3000)
     lqr = make_agent("lqr", gym.make("RoadRide-v0", obs_mode="full"))
+    kf = make_agent("preview_lqr_kf", gym.make("RoadRide-v0", preview_points=10,
+                    preview_distance=3.0, preview_rear=True))  # stateful: pass predict's state
     ppo = load_policy("runs/ppo_seed0")           # bound to the layout it was trained on
 
-Laws: see ``docs/baselines.md``.
+Laws: see ``docs/baselines.md``. The active limit of a condition (the optimal active
+suspension with the same preview): :func:`agents.bound.active_bound_reward`.
 """
 
 from agents.base import (
@@ -24,6 +27,8 @@ from agents.base import (
     layout_options_from_names,
     resolve_layout,
 )
+from agents.bound import ActiveBound, active_bound, active_bound_reward
+from agents.kalman import LQRKF, KalmanDesign, PreviewLQRKF, design_kalman
 from agents.laws import (
     ADD,
     Groundhook,
@@ -37,6 +42,7 @@ from agents.laws import (
 )
 from agents.lqr import ClippedLQR, LQRDesign, design_lqr
 from agents.policy import SB3Policy, check_policy_path, load_policy
+from agents.preview import PreviewDesign, PreviewLQR, design_preview_lqr
 from agents.registry import (
     AGENTS,
     GAIN_NAMES,
@@ -51,25 +57,35 @@ __all__ = [
     "ADD",
     "AGENTS",
     "GAIN_NAMES",
+    "LQRKF",
     "TUNED_GAINS_PATH",
+    "ActiveBound",
     "ClippedLQR",
     "Controller",
     "Groundhook",
     "Hard",
     "Hybrid",
+    "KalmanDesign",
     "LQRDesign",
     "PassiveController",
     "Policy",
+    "PreviewDesign",
+    "PreviewLQR",
+    "PreviewLQRKF",
     "SB3Policy",
     "Skyhook",
     "SkyhookADD",
     "SkyhookOnOff",
     "Soft",
+    "active_bound",
+    "active_bound_reward",
     "bind_channels",
     "check_agent_name",
     "check_policy_path",
     "default_env_options",
+    "design_kalman",
     "design_lqr",
+    "design_preview_lqr",
     "layout_options_from_names",
     "load_policy",
     "make_agent",

@@ -124,6 +124,46 @@ def active_bound_reward(
     return active_bound(road_class, speed_kmh, env_config, preview_distance).reward
 
 
+def passive_terms(
+    road_class: str, speed_kmh: float, env_config: RideConfig | None = None
+) -> dict[str, float]:
+    """Expected cost per step of each reward term for the nominal passive dampers, closed form.
+
+    The same model, road model and Lyapunov equation as the active limit, with the
+    force of linear dampers ``F = -c v_r`` at every instant (linear between steps,
+    the first-order hold of :func:`agents.preview.car_discrete`). A check of the
+    model against the env: it gives the env's passive reward per step within 1.3 %
+    at C 70, B 100 and D 50 (docs/baselines.md); the rest is the damper lag, the
+    road's band limits and the nonlinear tyre and bump stops the model leaves out.
+    """
+    from agents.lqr import RewardOutputs
+    from agents.preview import _lyapunov, cost_outputs
+    from roadenv.vehicle.model import corner_matrix
+
+    base = env_config if env_config is not None else RideConfig()
+    cfg = make_config(base, road_class=road_class, speed_kmh=float(speed_kmh))
+    p = cfg.vehicle
+    register = road_register(cfg.speed_range_kmh[0] / 3.6, cfg.dt, p.wheelbase, 0.0, True)
+    m = build_model(p, cfg.dt, register, road_model_for(cfg, "passive_terms"), wk=True)
+    assert m.Se is not None  # the ISO road model
+    y, w = cost_outputs(m, cfg.reward, cfg.travel_limit, 1.0, absolute=True)
+    c = np.diag(p.passive_damping)
+    k = np.zeros((4, m.n))  # F = -K X = -c (T q_b' - z_u')
+    k[:, 7:10] = c @ corner_matrix(p)
+    k[:, 10:14] = -c
+    # F_k+1 = -K X_k+1 enters X_k+1 itself: solve (I + f1 K) X_k+1 = (F - f0 K) X_k + Ge e.
+    lhs = np.eye(m.n) + m.next.f1 @ k
+    a_cl = np.linalg.solve(lhs, m.F - m.next.f0 @ k)
+    g_cl = np.linalg.solve(lhs, m.next.e)
+    se: np.ndarray = m.Se
+    sigma = _lyapunov(a_cl, g_cl @ se @ g_cl.T)
+    h = y.x - y.f0 @ k - y.f1 @ k @ a_cl
+    h_e = y.e - y.f1 @ k @ g_cl
+    var = np.einsum("ij,jk,ik->i", h, sigma, h) + np.einsum("ij,jk,ik->i", h_e, se, h_e)
+    wv = w * var
+    return {name: float(wv[rows].sum()) for name, rows in RewardOutputs.TERMS.items()}
+
+
 def simulate_active(
     bound: ActiveBound, steps: int, runs: int, seed: int = 0, burn_in: int = 500
 ) -> dict[str, np.ndarray]:
@@ -142,6 +182,7 @@ def simulate_active(
     rng = np.random.default_rng(seed)
     a_cl = d.closed_loop()
     h = d.outputs.x - d.outputs.u @ d.K
+    assert m.Se is not None  # the ISO road model
     chol = np.linalg.cholesky(m.Se)
     x = np.zeros((runs, m.n))
     sums = np.zeros((runs, len(d.weights)))

@@ -55,6 +55,7 @@ from agents.base import Controller, LayoutSource, corner_channels, resolve_layou
 from agents.lqr import ClippedLQR, clipped_optimal, reward_outputs
 from agents.preview import (
     RideModel,
+    _lyapunov,
     build_model,
     design_preview_lqr,
     preview_channel_names,
@@ -97,6 +98,8 @@ class KalmanDesign:
         T: the transform (rows of ``y``) of the measured channels.
         Qw, R: process and measurement noise covariances.
         P: the predicted (a priori) steady-state covariance; L: the gain (n, m).
+        L_start: the gains of an episode's first steps (k, n, m), from the known start
+            (:func:`start_gains`); step ``k >= len(L_start)`` uses ``L``.
     """
 
     model: RideModel
@@ -108,6 +111,7 @@ class KalmanDesign:
     R: np.ndarray
     P: np.ndarray
     L: np.ndarray
+    L_start: np.ndarray
 
     @property
     def updated_covariance(self) -> np.ndarray:
@@ -214,7 +218,44 @@ def design_kalman(
     pmat = solve_discrete_are(model.F.T, c.T, qw, r)
     pmat = 0.5 * (pmat + pmat.T)
     gain = np.linalg.solve(c @ pmat @ c.T + r, c @ pmat).T
-    return KalmanDesign(model, tuple(channels), c, d, tr, qw, r, pmat, gain)
+    start = start_gains(model, c, qw, r, gain)
+    return KalmanDesign(model, tuple(channels), c, d, tr, qw, r, pmat, gain, start)
+
+
+def start_gains(
+    model: RideModel,
+    c: np.ndarray,
+    qw: np.ndarray,
+    r: np.ndarray,
+    steady: np.ndarray,
+    tol: float = 1e-3,
+    max_steps: int = 500,
+) -> np.ndarray:
+    """The Kalman gains of an episode's first steps, until they reach the steady one.
+
+    Each episode starts at rest in static equilibrium on its road: the car's relative
+    state is known (0), the road is not; its prior is the road model's stationary
+    covariance (the road states are an autonomous part of the model). The Riccati
+    recursion from that prior gives the gains ``L_k``; they are kept until they are
+    within ``tol`` (relative, largest entry) of the steady gain, at most ``max_steps``.
+    """
+    n = model.n
+    road = np.arange(14, n)  # no Wk states in the filter's model
+    f_rr = model.F[np.ix_(road, road)]
+    g_r = model.next.e[road]
+    p = np.zeros((n, n))
+    p[np.ix_(road, road)] = _lyapunov(f_rr, g_r @ model.Se @ g_r.T)
+    scale = np.abs(steady).max()
+    gains = []
+    for _ in range(max_steps):
+        gain = np.linalg.solve(c @ p @ c.T + r, c @ p).T
+        if np.abs(gain - steady).max() <= tol * scale:
+            break
+        gains.append(gain)
+        p_upd = p - gain @ c @ p
+        p = model.F @ p_upd @ model.F.T + qw
+        p = 0.5 * (p + p.T)
+    return np.array(gains).reshape(len(gains), n, c.shape[0])
 
 
 def intra_step_impulse(config: RideConfig, a: float, speed: float) -> np.ndarray:
@@ -252,10 +293,12 @@ def _cached_kalman(config: RideConfig, names: tuple[str, ...], force_noise: floa
 @dataclass
 class FilterState:
     """Per-env memory of a Kalman law (SB3's ``state``): the estimate, the last measured
-    damper force [N] and (``preview_lqr_kf``) the Wk filter's state."""
+    damper force [N], the step of the episode and (``preview_lqr_kf``) the Wk filter's
+    state."""
 
     x: np.ndarray
     force: np.ndarray
+    step: np.ndarray
     w: np.ndarray
 
 
@@ -290,6 +333,7 @@ class KalmanLaw(Controller):
         self._g1 = kf.model.next.f1.T
         self._meas_t = kf.T.T  # y = raw @ T^T
         self._lt = kf.L.T
+        self._l_start = kf.L_start
         self._dt = kf.D.T
         self._ct = kf.C.T
         self._n = n
@@ -305,7 +349,12 @@ class KalmanLaw(Controller):
 
     def new_state(self, batch: int) -> FilterState:
         """The memory of ``batch`` envs at the start of their episodes."""
-        return FilterState(np.zeros((batch, self._n)), np.zeros((batch, 4)), np.zeros((batch, 0)))
+        return FilterState(
+            np.zeros((batch, self._n)),
+            np.zeros((batch, 4)),
+            np.zeros(batch, dtype=np.int64),
+            np.zeros((batch, 0)),
+        )
 
     def filter_step(
         self, read: np.ndarray, state: FilterState, start: np.ndarray
@@ -318,10 +367,17 @@ class KalmanLaw(Controller):
         force = self.measured_force(read)
         prior = state.x @ self._prior + state.force @ self._g0 + force @ self._g1
         prior[start] = 0.0
+        state.step[start] = 0
         y = read[:, self._meas] @ self._meas_t
-        x = prior + (y - prior @ self._ct - force @ self._dt) @ self._lt
+        innovation = y - prior @ self._ct - force @ self._dt
+        x = prior + innovation @ self._lt
+        early = state.step < len(self._l_start)
+        for k in np.unique(state.step[early]):  # an episode's first steps: their own gains
+            rows = state.step == k
+            x[rows] = prior[rows] + innovation[rows] @ self._l_start[k].T
         state.x = x
         state.force = force
+        state.step += 1
         return x, force
 
     def filter_state(

@@ -82,7 +82,7 @@ from roadenv.vehicle.params import VehicleParams
 # ======================================================================================
 
 
-def wk_state_space(control_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def wk_state_space(control_hz: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """(A, B, C, D) of the env's Wk filter: ``w' = A w + B a``, ``a_w = C w + D a``.
 
     Read off :func:`roadenv.comfort.streaming.sos_filter_batch` itself (the filter is
@@ -504,11 +504,12 @@ class PreviewDesign:
         """
         from agents.lqr import RewardOutputs
 
-        m = self.model
         sigma = self.state_covariance()
+        se = self.model.Se
+        assert se is not None  # state_covariance refused the held road
         h = self.outputs.x - self.outputs.u @ self.K
         var = np.einsum("ij,jk,ik->i", h, sigma, h) + np.einsum(
-            "ij,jk,ik->i", self.outputs.e, m.Se, self.outputs.e
+            "ij,jk,ik->i", self.outputs.e, se, self.outputs.e
         )
         wv = self.weights * var
         terms = {name: float(wv[rows].sum()) for name, rows in RewardOutputs.TERMS.items()}
@@ -776,12 +777,12 @@ class PreviewLQR(Controller):
         mat[road, :7] -= static_gain(self.params).T  # xi = q - G z_r
         if m.wk is not None:
             w_slots = [self._slot[f"comfort_filter_{k}"] for k in range(m.wk[0].shape[0])]
-            mat[np.ix_(w_slots, cols[m.index["w"]])] = np.eye(len(w_slots))
+            mat[np.ix_(np.array(w_slots), cols[m.index["w"]])] = np.eye(len(w_slots))
         if self.register.n_increments:
             for side, key in ((0, "delta_L"), (1, "delta_R")):
                 slots, pos = self._points(side)
                 w = interpolation_matrix(pos, self.register.positions)
-                mat[np.ix_(slots, cols[m.index[key]])] += np.diff(w, axis=0).T
+                mat[np.ix_(np.array(slots), cols[m.index[key]])] += np.diff(w, axis=0).T
         if m.road is not None:  # d0 = (z_FL - z_FR) / 2; the lag state y at its mean, 0
             mat[road[0], m.index["d0"].start] += 0.5
             mat[road[1], m.index["d0"].start] -= 0.5

@@ -94,7 +94,7 @@ def make_agent(name: str, env: LayoutSource, *, tuned: bool = True, **gains: Any
 
     Args:
         name: one of :data:`AGENTS` (passive, soft, hard, skyhook, skyhook_onoff,
-            groundhook, hybrid, add, sh_add, lqr).
+            groundhook, hybrid, add, sh_add, lqr, preview_lqr, lqr_kf, preview_lqr_kf).
         env: what the controller is bound to: a RoadRide-v0 env, a Gymnasium vector
             env, an SB3 VecEnv, a :class:`~roadenv.envs.RideConfig` or a tuple of
             observation channel names (see :func:`agents.base.resolve_layout`). Its

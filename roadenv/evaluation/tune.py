@@ -62,6 +62,14 @@ SEARCH_SPACE: dict[str, dict[str, list[Any]]] = {
         "comfort_gain": [0.25, 0.5, 1.0, 2.0, 4.0],
         "control_weight": [1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0, 3.0],
     },
+    # The laws below design on the reward's own terms (comfort_gain 1 is the reward's
+    # weight) or, lqr_kf, on lqr's: smaller grids around their optimum, then refinement.
+    "preview_lqr": {"comfort_gain": [0.5, 1.0, 2.0], "control_weight": [0.03, 0.1, 0.3, 1.0, 3.0]},
+    "lqr_kf": {"comfort_gain": [0.5, 1.0, 2.0], "control_weight": [0.03, 0.1, 0.3, 1.0, 3.0]},
+    "preview_lqr_kf": {
+        "comfort_gain": [0.5, 1.0, 2.0],
+        "control_weight": [0.03, 0.1, 0.3, 1.0, 3.0],
+    },
 }
 #: Parameters bounded in [0, 1] (refined additively).
 UNIT_INTERVAL = {("hybrid", "alpha")}
