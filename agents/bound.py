@@ -11,8 +11,9 @@ model of :func:`agents.preview.build_model` with
 - the rear wheels in the road register (they drive the front track a wheelbase later),
 - the Wk filter, and the reward's absolute terms (Wk-weighted heave acceleration, roll,
   tyre loads, deflections), comfort gain 1,
-- no price on the force (``control_weight = 0``: the cost at the end of a step prices
-  the step's force through the state it moves, so the problem stays regular).
+- no price on the force but a regularisation (:data:`ACTIVE_CONTROL_WEIGHT`; the cost
+  at the end of a step prices the step's force through the state it moves, but at 0
+  the Riccati solver can fail).
 
 The controller knows the whole design state, the road model's lag state included (an
 actuator with memory can track it from the preview). In closed loop the stationary
@@ -47,7 +48,7 @@ PREVIEW_DISTANCE = 3.0
 #: Reward terms of the active limit (the reward's quadratic terms).
 TERMS = ("comfort", "roll", "tyre", "travel")
 #: Price of |F / 1 kN|^2 per step of the active limit: a regularisation (at 0 the Riccati
-#: solver can fail); 1e-8 moves the limit by less than 1e-4 per step from its value at 0.
+#: solver can fail); from 1e-8 to 1e-10 the limit moves by less than 2e-4 per step.
 ACTIVE_CONTROL_WEIGHT = 1e-8
 
 

@@ -36,9 +36,12 @@ bridge: ``2 pi^2 a dx f (1 - f)`` at the fraction ``f`` between two register poi
 plus 0.1 mm.
 
 The steady-state gain is the dual discrete Riccati solution (``L = P C^T (C P C^T +
-R)^-1``, ``P`` the predicted covariance). Each env of a batch has its own estimate,
-carried in SB3's ``state`` argument of ``predict`` and reset where ``episode_start``
-is True (the env starts each episode at rest in static equilibrium: ``x = 0``).
+R)^-1``, ``P`` the predicted covariance). The env starts each episode at rest in
+static equilibrium (``x = 0``) with the road unknown: an episode's first steps use the
+time-varying gains of the Riccati recursion from that start (:func:`start_gains`) until
+they reach the steady one. Each env of a batch has its own estimate and step count,
+carried in SB3's ``state`` argument of ``predict`` and reset where ``episode_start`` is
+True.
 """
 
 from __future__ import annotations

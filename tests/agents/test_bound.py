@@ -47,8 +47,8 @@ def test_riccati_and_lyapunov_forms_agree() -> None:
 
 
 def test_the_force_regularisation_is_negligible() -> None:
-    # The limit at the regularising control weight is within 1e-3 per step of the one
-    # at 100 times less, and the force's own cost is below 1e-3 of the limit.
+    # The limit at the regularising control weight is within 2e-4 per step of the one
+    # at 100 times less (docs/baselines.md), and the force's own cost is below 1e-3 of it.
     cfg = make_config(road_class="C", speed_kmh=70.0)
     reg = road_register(70 / 3.6, cfg.dt, cfg.vehicle.wheelbase, 3.0, True)
     model = build_model(cfg.vehicle, cfg.dt, reg, road_model("C"), wk=True)
@@ -57,7 +57,7 @@ def test_the_force_regularisation_is_negligible() -> None:
         t = design_preview_lqr(model, cfg.reward, control_weight=cw, absolute=True).expected_terms()
         rewards.append(-sum(t[k] for k in TERMS))
         assert t["control"] < 1e-3 * sum(t[k] for k in TERMS)
-    assert abs(rewards[0] - rewards[1]) < 1e-3
+    assert abs(rewards[0] - rewards[1]) < 2e-4
     assert active_bound("C", 70.0).reward == pytest.approx(rewards[0], rel=1e-9)
 
 
