@@ -650,7 +650,7 @@ class PreviewLQR(Controller):
     ``cost="lqr"``: ``lqr``'s terms (heave acceleration, the rest relative to the static
     equilibrium on the road under the wheels) with the road beyond the preview held;
     without preview this is the discrete-time ``lqr`` (the two gains converge as the
-    control rate grows, ``tests/agents/test_preview.py``), and it also runs without
+    control rate grows, ``tests/agents/test_preview_lqr.py``), and it also runs without
     ``preview_rear`` (the rear wheels outside the register). The desired force is
     clipped as ``lqr`` clips it (:func:`agents.lqr.clipped_optimal`).
 
