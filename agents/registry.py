@@ -9,7 +9,9 @@ from typing import Any
 
 from agents import laws
 from agents.base import Controller, LayoutSource
+from agents.kalman import LQRKF, PreviewLQRKF
 from agents.lqr import ClippedLQR
+from agents.preview import PreviewLQR
 
 #: Where ``roadenv tune`` writes the tuned gains and :func:`make_agent` reads them.
 TUNED_GAINS_PATH = Path(__file__).with_name("tuned_gains.json")
@@ -28,6 +30,9 @@ AGENTS: dict[str, type[Controller]] = {
         laws.ADD,
         laws.SkyhookADD,
         ClippedLQR,
+        PreviewLQR,
+        LQRKF,
+        PreviewLQRKF,
     )
 }
 
@@ -38,6 +43,9 @@ GAIN_NAMES: dict[str, tuple[str, ...]] = {
     "hybrid": ("alpha", "gain"),
     "sh_add": ("alpha",),
     "lqr": ("comfort_gain", "control_weight"),
+    "preview_lqr": ("comfort_gain", "control_weight"),
+    "lqr_kf": ("comfort_gain", "control_weight"),
+    "preview_lqr_kf": ("comfort_gain", "control_weight"),
 }
 
 
@@ -86,7 +94,7 @@ def make_agent(name: str, env: LayoutSource, *, tuned: bool = True, **gains: Any
 
     Args:
         name: one of :data:`AGENTS` (passive, soft, hard, skyhook, skyhook_onoff,
-            groundhook, hybrid, add, sh_add, lqr).
+            groundhook, hybrid, add, sh_add, lqr, preview_lqr, lqr_kf, preview_lqr_kf).
         env: what the controller is bound to: a RoadRide-v0 env, a Gymnasium vector
             env, an SB3 VecEnv, a :class:`~roadenv.envs.RideConfig` or a tuple of
             observation channel names (see :func:`agents.base.resolve_layout`). Its

@@ -45,13 +45,12 @@ from roadenv.evaluation.seeds import check_evaluation_seeds
 
 
 def active_bound_function() -> ActiveBound | None:
-    """The active limit per condition for results.json's ``active_bound_reward``.
+    """The active limit per condition for results.json's ``active_bound_reward``:
+    :func:`agents.bound.active_bound_reward` (the optimal active suspension with the
+    shipped policies' 3 m preview, in closed form for the condition's ISO spectrum)."""
+    from agents.bound import active_bound_reward
 
-    PLACE FOR THE ACTIVE LIMIT (issue 10 part 1): return the function
-    ``active_bound_reward(road_class, speed_kmh, env_config)`` here once it is merged;
-    until then None, and ``active_bound_reward`` is null in the results.
-    """
-    return None
+    return active_bound_reward
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

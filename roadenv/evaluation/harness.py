@@ -293,7 +293,7 @@ def evaluate(
                 cres.stats[name] = {
                     m: summarize(per[m], None if name == REFERENCE else ref[m]) for m in METRICS
                 }
-            if active_bound is not None:
+            if active_bound is not None and not is_road_file(cls):  # an ISO spectrum's limit
                 cres.active_bound_reward = float(
                     active_bound(cls, v, make_config(**base, road_class=cls, speed_kmh=v))
                 )

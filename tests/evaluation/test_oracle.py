@@ -207,7 +207,13 @@ def test_cli_writes_the_oracle_actions_and_they_replay(tmp_path: Path, capsys) -
                 break
         assert np.mean(rewards) == pytest.approx(float(row["mean_reward"]), rel=1e-6)
     for cond in doc["conditions"]:
-        assert cond["active_bound_reward"] is None  # not merged yet: a null, not a number
+        from agents.bound import active_bound_reward
+        from roadenv.envs.config import make_config
+
+        cfg = make_config(road_class=cond["road_class"], speed_kmh=cond["speed_kmh"],
+                          episode_seconds=2.0)  # fmt: skip
+        want = active_bound_reward(cond["road_class"], cond["speed_kmh"], cfg)
+        assert cond["active_bound_reward"] == pytest.approx(want, rel=1e-12)
         assert cond["oracle"]["warm_start"] == "lqr" and cond["oracle"]["maxiter"] == 15
         assert len(cond["oracle"]["seconds"]) == 2 and cond["oracle"]["seconds_per_road"] > 0
         gaps = {a: v["gap_closed"] for a, v in cond["agents"].items()}
