@@ -24,6 +24,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "roadenv.cli.plot_vehicle",
     "roadenv.cli.evaluate",
     "roadenv.cli.tune",
+    "roadenv.cli.sweep",
 )
 
 

@@ -3,6 +3,8 @@
 - :class:`SignalStop` turns SIGINT/SIGTERM into a clean stop: the handler only sets
   a flag; the callback sees it at the next env step and ends ``learn()``, after
   which the trainer writes a last checkpoint. A second signal is not caught.
+  Outside the main thread (a Ray Tune trial) it installs nothing: Python delivers
+  signals to the main thread only, and the trial's process owns them.
 - :class:`PeriodicCheckpoint` writes a checkpoint every ``freq`` env steps.
 - :class:`EpisodeLog` keeps every finished training episode (from ``VecMonitor``)
   for the learning curve and appends them to ``episodes.csv``.
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import signal
+import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -58,6 +61,8 @@ class SignalStop(BaseCallback):
             signal.signal(s, h)
 
     def __enter__(self) -> SignalStop:
+        if threading.current_thread() is not threading.main_thread():
+            return self  # signal.signal works in the main thread only
         for s in self.SIGNALS:
             self._previous[s] = signal.getsignal(s)
             signal.signal(s, self._handler)
@@ -170,8 +175,9 @@ class Validation(BaseCallback):
     """Deterministic evaluation on fixed validation roads every ``freq`` env steps.
 
     ``evaluate(model)`` returns a dict with at least ``mean_reward`` (per step); the
-    rows go to ``validation.csv`` and SB3's logger (``eval/...``), and
-    ``on_best(model)`` is called on a new best mean reward.
+    rows go to ``validation.csv`` and SB3's logger (``eval/...``),
+    ``on_best(model)`` is called on a new best mean reward, and then
+    ``on_result(num_timesteps, row)`` with every evaluation (a sweep reports it).
     """
 
     def __init__(
@@ -182,12 +188,14 @@ class Validation(BaseCallback):
         on_best: Callable[[Any], None] | None = None,
         best: float = -np.inf,
         wall_offset: float = 0.0,
+        on_result: Callable[[int, dict[str, float]], None] | None = None,
     ) -> None:
         super().__init__()
         self.freq = int(freq)
         self.evaluate = evaluate
         self.path = Path(path)
         self.on_best = on_best
+        self.on_result = on_result
         self.best = float(best)
         self.wall_offset = float(wall_offset)
         self._next = 0
@@ -224,4 +232,6 @@ class Validation(BaseCallback):
             self.best = res["mean_reward"]
             if self.on_best is not None:
                 self.on_best(self.model)
+        if self.on_result is not None:
+            self.on_result(int(self.model.num_timesteps), res)
         return res

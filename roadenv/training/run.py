@@ -22,7 +22,7 @@ import signal
 import sys
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -312,6 +312,7 @@ def train(
     overwrite: bool = False,
     command: str | Sequence[str] | None = None,
     log: Any = None,
+    on_validation: Callable[[int, dict[str, float]], None] | None = None,
 ) -> TrainResult:
     """Train (or continue, with ``resume=True``) the run in ``run_dir``.
 
@@ -324,6 +325,8 @@ def train(
     On SIGINT/SIGTERM training stops at the next env step and a checkpoint is written;
     the result's ``interrupted`` holds the signal. On completion a final checkpoint,
     ``model.zip``, ``vecnormalize.pkl`` and ``training.json`` are written.
+    ``on_validation(num_timesteps, row)`` is called after every periodic validation
+    (``options.eval_freq``), e.g. to report it to a Ray Tune scheduler.
 
     Raises:
         RunDirError, CheckpointError: see the conditions above (one-line messages).
@@ -478,6 +481,7 @@ def train(
             on_best=lambda m: _save_best(run, m, venv),
             best=best,
             wall_offset=wall_offset,
+            on_result=on_validation,
         )
         callbacks.append(validation)
     print(

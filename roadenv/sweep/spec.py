@@ -1,0 +1,746 @@
+"""The sweep specification: a TOML file, checked whole before any trial starts.
+
+A spec names what every trial trains (``[train]``, the options of ``train.py`` named
+as in its ``config.json``; ``[train.env]``, the RoadRide-v0 options), the axes that
+vary (``[grid]``: every combination; ``[space]``: sampled by ``random`` or
+``optuna``), the seeds every configuration runs with, and how trials are scheduled::
+
+    seeds = [0, 1]          # every configuration runs once per seed
+    search = "grid"         # grid | random | optuna
+    samples = 1             # configurations drawn by random / optuna
+    metric = "reward"       # reward | comfort | tyre, on the validation roads
+    scheduler = "fifo"      # fifo | asha (stops trials early on the validation metric)
+
+    [train]
+    preset = "ppo-fast"
+    timesteps = 20000
+    eval_episodes = 4
+
+    [train.env]
+    obs_mode = "full"
+
+    [grid]
+    "env.reward.tyre" = [0.3, 0.6]
+
+    [space]
+    learning_rate = { low = 1e-4, high = 1e-3, log = true }
+
+Swept keys are named as in ``[train]``: ``algo``, ``preset``, ``timesteps``,
+``n_envs``, any hyperparameter of the preset (``learning_rate``, ``gamma``,
+``net_arch``, ...), and ``env.OPTION`` / ``env.reward.FIELD`` / ``env.vehicle.FIELD``
+for the env. How a run is watched (``eval_freq``, ``eval_episodes``, ...) is set in
+``[train]`` and never swept.
+
+Every check raises :class:`SpecError` (a ``ValueError``) with one line naming the
+file, the key and the valid values. :meth:`SweepSpec.build` turns a configuration
+and a seed into the :class:`~roadenv.training.TrainConfig` and
+:class:`~roadenv.training.RunOptions` of one ordinary ``train.py`` run; the same
+function checks the spec (every grid configuration, every sampled axis at its ends)
+and builds each trial inside a Ray worker.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Top-level keys of a spec.
+SPEC_KEYS = (
+    "seeds",
+    "search",
+    "samples",
+    "metric",
+    "scheduler",
+    "search_seed",
+    "asha",
+    "train",
+    "grid",
+    "space",
+)
+SEARCHES = ("grid", "random", "optuna")
+SCHEDULERS = ("fifo", "asha")
+#: metric -> (validation column, Tune mode, results column). The validation runs the
+#: deterministic policy on the validation roads (900,000 + i) with the training reward.
+METRICS: dict[str, tuple[str, str, str]] = {
+    "reward": ("mean_reward", "max", "reward"),
+    "comfort": ("body_acc_weighted_rms", "min", "comfort_pct"),
+    "tyre": ("tire_force_rms", "min", "tyre_pct"),
+}
+#: ``[train]`` keys of the TrainConfig (besides the hyperparameters and ``env``).
+CONFIG_KEYS = ("algo", "preset", "timesteps", "n_envs")
+#: ``[train]`` keys of the RunOptions: how a trial is watched; never swept.
+RUN_KEYS = (
+    "checkpoint_freq",
+    "eval_freq",
+    "eval_val_episodes",
+    "eval_episodes",
+    "eval_seed",
+    "baselines",
+)
+#: Preset fields that are not hyperparameters a spec may set by name.
+_NOT_HYPER = ("name", "timesteps", "n_envs", "normalize")
+ASHA_KEYS = ("grace_period", "reduction_factor")
+AXIS_KEYS = ("low", "high", "log", "integer", "values")
+#: Env options that take a value or a list (a set or range to draw from).
+_TUPLE_ENV = ("road_class", "speed_kmh", "payload_kg")
+#: Env sub-tables a dotted key may reach into.
+_NESTED_ENV = ("reward", "vehicle")
+
+
+class SpecError(ValueError):
+    """A sweep spec that cannot run (one line: file, key, what is valid)."""
+
+
+class SweepError(ValueError):
+    """A sweep that cannot start as asked (output directory, resume, Ray missing)."""
+
+
+def _hyperparameter_defaults() -> dict[str, dict[str, Any]]:
+    """algo -> {hyperparameter: default} of the preset classes."""
+    from roadenv.training.presets import PPOPreset, SACPreset
+
+    out: dict[str, dict[str, Any]] = {}
+    for algo, cls in (("ppo", PPOPreset), ("sac", SACPreset)):
+        out[algo] = {
+            f.name: f.default
+            for f in dataclasses.fields(cls)
+            if f.name not in _NOT_HYPER and f.default is not dataclasses.MISSING
+        }
+    return out
+
+
+def _env_defaults() -> dict[str, Any]:
+    """RoadRide-v0 option -> default (nested tables as dicts of their fields)."""
+    from roadenv.envs.config import RideConfig
+
+    base = RideConfig()
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(RideConfig):
+        v = getattr(base, f.name)
+        if f.name in _NESTED_ENV:
+            out[f.name] = {g.name: getattr(v, g.name) for g in dataclasses.fields(v)}
+        else:
+            out[f.name] = v
+    return out
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _coerce(where: str, value: Any, default: Any, tuple_ok: bool = False) -> Any:
+    """``value`` (from TOML) in the type of the option's ``default``; SpecError if it cannot be."""
+    if isinstance(value, list):
+        if not (tuple_ok or isinstance(default, tuple)):
+            raise SpecError(f"{where}: expected a single value, got the list {value!r}")
+        if isinstance(default, tuple) and default and _is_number(default[0]):
+            if not all(_is_number(x) for x in value):
+                raise SpecError(f"{where}: expected a list of numbers, got {value!r}")
+        return tuple(value)
+    if isinstance(value, dict):
+        raise SpecError(f"{where}: expected a value, got a table")
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise SpecError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if isinstance(default, int) and not tuple_ok:
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise SpecError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if isinstance(default, float) or (tuple_ok and _is_number(default)):
+        if not _is_number(value):
+            raise SpecError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    if isinstance(default, str) and not isinstance(default, bool) and not tuple_ok:
+        # A few string options also take numbers (SAC's ent_coef "auto" or 0.1).
+        if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+            raise SpecError(f"{where}: expected a string, got {value!r}")
+        return value
+    if isinstance(value, bool):
+        return value
+    return float(value) if isinstance(value, int) and _is_number(default) else value
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One sampled axis of ``[space]``: a range (``low``, ``high``, ``log``, ``integer``)
+    or a set of ``values``."""
+
+    key: str
+    low: float | None = None
+    high: float | None = None
+    log: bool = False
+    integer: bool = False
+    values: tuple[Any, ...] | None = None
+
+    def sample(self, rng: np.random.Generator) -> Any:
+        """One value drawn with ``rng`` (uniform; log-uniform with ``log``)."""
+        if self.values is not None:
+            return self.values[int(rng.integers(len(self.values)))]
+        assert self.low is not None and self.high is not None
+        if self.integer:
+            return int(rng.integers(int(self.low), int(self.high) + 1))
+        if self.log:
+            return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))
+        return float(rng.uniform(self.low, self.high))
+
+    def ends(self) -> tuple[Any, ...]:
+        """The values a spec check builds a trial with: both ends, or every value."""
+        if self.values is not None:
+            return self.values
+        assert self.low is not None and self.high is not None
+        if self.integer:
+            return (int(self.low), int(self.high))
+        return (float(self.low), float(self.high))
+
+    def to_tune(self) -> Any:
+        """The Ray Tune search-space domain of this axis."""
+        from ray import tune
+
+        if self.values is not None:
+            return tune.choice(list(self.values))
+        if self.integer:
+            return tune.randint(int(self.low or 0), int(self.high or 0) + 1)  # high exclusive
+        if self.log:
+            return tune.loguniform(self.low, self.high)
+        return tune.uniform(self.low, self.high)
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One trial: one configuration (``point``: swept key -> value) with one seed."""
+
+    name: str
+    seed: int
+    point: dict[str, Any]
+    config: int | None = None  # index of the configuration (grid / random)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "seed": self.seed, "point": self.point, "config": self.config}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Trial:
+        return cls(name=d["name"], seed=int(d["seed"]), point=dict(d["point"]), config=d["config"])
+
+
+def point_digest(point: Mapping[str, Any]) -> str:
+    """A short hash of a configuration (names optuna's trials, whose points are not known ahead)."""
+    return hashlib.sha256(json.dumps(point, sort_keys=True).encode()).hexdigest()[:8]
+
+
+def _label(point: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k}={v!r}" for k, v in point.items()) or "the [train] configuration"
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A checked sweep spec (see the module docstring). Build it with :func:`load_spec`."""
+
+    seeds: tuple[int, ...]
+    search: str
+    samples: int
+    metric: str
+    scheduler: str
+    search_seed: int
+    grace_period: int | None
+    reduction_factor: int
+    train: dict[str, Any]
+    env: dict[str, Any]
+    grid: dict[str, tuple[Any, ...]]
+    space: dict[str, Axis]
+    source: str = "spec"
+    document: dict[str, Any] = field(default_factory=dict, compare=False)
+
+    # --- what is swept ------------------------------------------------------------
+    @property
+    def swept_keys(self) -> list[str]:
+        """The swept keys, as named in the spec: the grid's, then the space's."""
+        return [*self.grid, *self.space]
+
+    @property
+    def metric_mode(self) -> str:
+        """``max`` or ``min``: how the validation metric is optimised."""
+        return METRICS[self.metric][1]
+
+    @property
+    def tune_metric(self) -> str:
+        """The name of the validation metric in the results Ray Tune sees."""
+        return f"val_{self.metric}"
+
+    @property
+    def result_field(self) -> str:
+        """The results column that ranks finished trials (on the test roads)."""
+        return METRICS[self.metric][2]
+
+    def points(self) -> list[dict[str, Any]]:
+        """The configurations of a grid or random search, in order (not for optuna)."""
+        if self.search == "optuna":
+            raise ValueError("optuna proposes its configurations while it runs")
+        combos = [
+            dict(zip(self.grid, values, strict=True))
+            for values in itertools.product(*self.grid.values())
+        ]
+        if self.search == "grid":
+            return combos
+        rng = np.random.default_rng(self.search_seed)
+        draws = [{k: ax.sample(rng) for k, ax in self.space.items()} for _ in range(self.samples)]
+        return [{**combo, **draw} for draw in draws for combo in combos]
+
+    def trials(self) -> list[Trial]:
+        """Every trial of a grid or random search: each configuration with each seed."""
+        return [
+            Trial(name=f"c{i:03d}-s{s}", seed=s, point=p, config=i)
+            for i, p in enumerate(self.points())
+            for s in self.seeds
+        ]
+
+    def optuna_trial(self, point: Mapping[str, Any], seed_index: int) -> Trial:
+        """The trial of an optuna configuration and the seed of Ray's ``__trial_index__``."""
+        seed = self.seeds[seed_index]
+        return Trial(name=f"o{point_digest(point)}-s{seed}", seed=seed, point=dict(point))
+
+    def max_timesteps(self) -> int:
+        """The largest budget of any trial (Ray Tune ASHA's ``max_t``)."""
+        if "timesteps" in self.space:
+            return int(max(self.space["timesteps"].ends()))
+        if "timesteps" in self.grid:
+            return int(max(self.grid["timesteps"]))
+        cfg, _ = self.build({}, self.seeds[0])
+        return cfg.timesteps
+
+    # --- one trial ----------------------------------------------------------------
+    def build(self, point: Mapping[str, Any], seed: int) -> tuple[Any, Any]:
+        """The (TrainConfig, RunOptions) of configuration ``point`` with ``seed``.
+
+        Raises:
+            SpecError: the combination is not a valid run (naming the configuration).
+        """
+        from roadenv.training import RunOptions, make_train_config
+
+        values = dict(self.train)
+        env = copy.deepcopy(self.env)
+        for key, v in point.items():
+            if key.startswith("env."):
+                parts = key.split(".")[1:]
+                target = env
+                for p in parts[:-1]:
+                    target = target.setdefault(p, {})
+                target[parts[-1]] = v
+            else:
+                values[key] = v
+        where = f"{self.source}: {_label(point)}"
+        run = {k: values.pop(k) for k in RUN_KEYS if k in values}
+        if "baselines" in run:
+            b = run["baselines"]
+            run["baselines"] = (b,) if isinstance(b, str) else tuple(b)
+        algo = values.pop("algo", None)
+        preset = values.pop("preset", None)
+        timesteps = values.pop("timesteps", None)
+        n_envs = values.pop("n_envs", None)
+        try:
+            cfg = make_train_config(
+                algo, preset, env_kwargs=env, seed=seed, timesteps=timesteps, n_envs=n_envs
+            )
+        except (TypeError, ValueError) as exc:
+            raise SpecError(f"{where}: {exc}") from exc
+        if values:
+            defaults = _hyperparameter_defaults()[cfg.algo]
+            bad = sorted(set(values) - set(defaults))
+            if bad:
+                raise SpecError(
+                    f"{where}: {', '.join(bad)} is not a {cfg.algo} hyperparameter of preset "
+                    f"{cfg.preset.name!r}; valid: {', '.join(defaults)}"
+                )
+            try:
+                cfg = dataclasses.replace(cfg, preset=dataclasses.replace(cfg.preset, **values))
+            except (TypeError, ValueError) as exc:
+                raise SpecError(f"{where}: {exc}") from exc
+        try:
+            options = RunOptions(progress_bar=False, **run)
+        except (TypeError, ValueError) as exc:
+            raise SpecError(f"{where}: {exc}") from exc
+        return cfg, options
+
+    def to_json(self) -> str:
+        """The spec document as JSON (what a Ray worker rebuilds the spec from)."""
+        return json.dumps({"source": self.source, "document": self.document})
+
+
+# --- parsing -------------------------------------------------------------------------
+def _unknown(where: str, keys: Sequence[str], valid: Sequence[str]) -> None:
+    bad = [k for k in keys if k not in valid]
+    if bad:
+        raise SpecError(f"{where}: unknown key {bad[0]!r}; valid keys: {', '.join(valid)}")
+
+
+def _int(where: str, v: Any, lo: int, hi: int | None = None) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None and v >= hi):
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi})"
+        raise SpecError(f"{where} must be an integer {rng}, got {v!r}")
+    return v
+
+
+def _choice(where: str, v: Any, choices: Sequence[str]) -> str:
+    if v not in choices:
+        raise SpecError(f"{where} must be one of {', '.join(choices)}; got {v!r}")
+    return str(v)
+
+
+def _key_default(
+    src: str, key: str, hyper: dict[str, Any], env_defaults: dict[str, Any]
+) -> tuple[Any, bool]:
+    """(default, takes-a-list) of a swept key; SpecError for an unknown or unsweepable key."""
+    if key.startswith("env."):
+        parts = key.split(".")[1:]
+        if len(parts) == 2 and parts[0] in _NESTED_ENV:
+            table = env_defaults[parts[0]]
+            if parts[1] not in table:
+                raise SpecError(
+                    f"{src}: unknown key {key!r}; valid env.{parts[0]} fields: {', '.join(table)}"
+                )
+            return table[parts[1]], False
+        if len(parts) != 1 or parts[0] not in env_defaults or parts[0] in _NESTED_ENV:
+            opts = [f"env.{k}" for k in env_defaults if k not in _NESTED_ENV]
+            raise SpecError(
+                f"{src}: unknown key {key!r}; valid env keys: {', '.join(opts)}, "
+                "env.reward.FIELD, env.vehicle.FIELD"
+            )
+        return env_defaults[parts[0]], parts[0] in _TUPLE_ENV
+    if key in RUN_KEYS:
+        raise SpecError(
+            f"{src}: {key!r} says how a trial is watched and cannot be swept; set it in [train]"
+        )
+    if key == "seed":
+        raise SpecError(f"{src}: seeds are swept by the top-level 'seeds' list, not as a key")
+    if key in ("algo", "preset"):
+        return "", False
+    if key in ("timesteps", "n_envs"):
+        return 1, False
+    if key in hyper:
+        return hyper[key], False
+    valid = [*CONFIG_KEYS, *hyper, "env.OPTION", "env.reward.FIELD", "env.vehicle.FIELD"]
+    raise SpecError(f"{src}: unknown key {key!r}; valid keys: {', '.join(valid)}")
+
+
+def _env_table(
+    where: str, table: Any, env_defaults: dict[str, Any], prefix: str = "env"
+) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise SpecError(f"{where}: [train.{prefix}] must be a table")
+    out: dict[str, Any] = {}
+    for k, v in table.items():
+        if prefix == "env" and k in _NESTED_ENV:
+            sub = env_defaults[k]
+            if not isinstance(v, dict):
+                raise SpecError(f"{where}: [train.env.{k}] must be a table of its fields")
+            _unknown(f"{where}: [train.env.{k}]", list(v), list(sub))
+            out[k] = {f: _coerce(f"{where}: train.env.{k}.{f}", x, sub[f]) for f, x in v.items()}
+            continue
+        if k not in env_defaults:
+            _unknown(f"{where}: [train.env]", [k], list(env_defaults))
+        out[k] = _coerce(f"{where}: train.env.{k}", v, env_defaults[k], k in _TUPLE_ENV)
+    return out
+
+
+def _axis(where: str, key: str, raw: Any, default: Any) -> Axis:
+    if not isinstance(raw, dict):
+        raise SpecError(
+            f"{where}: [space] {key!r} must be a table such as {{ low = 1e-4, high = 1e-3, "
+            "log = true }} or {{ values = [...] }}"
+        )
+    _unknown(f"{where}: [space] {key!r}", list(raw), AXIS_KEYS)
+    if "values" in raw:
+        if set(raw) - {"values"}:
+            raise SpecError(f"{where}: [space] {key!r}: give either values or low/high, not both")
+        vals = raw["values"]
+        if not isinstance(vals, list) or not vals:
+            raise SpecError(f"{where}: [space] {key!r}: values must be a non-empty list")
+        return Axis(key, values=tuple(vals))
+    if "low" not in raw or "high" not in raw:
+        raise SpecError(f"{where}: [space] {key!r} needs both low and high (or values)")
+    lo, hi = raw["low"], raw["high"]
+    log, integer = raw.get("log", False), raw.get("integer", False)
+    if not isinstance(log, bool) or not isinstance(integer, bool):
+        raise SpecError(f"{where}: [space] {key!r}: log and integer must be true or false")
+    if integer is False and isinstance(default, int) and not isinstance(default, bool):
+        integer = True  # an integer option is sampled as integers
+    if not (_is_number(lo) and _is_number(hi)) or not lo < hi:
+        raise SpecError(
+            f"{where}: [space] {key!r}: low and high must be numbers with low < high, "
+            f"got {lo!r}, {hi!r}"
+        )
+    if integer and not (float(lo).is_integer() and float(hi).is_integer()):
+        raise SpecError(f"{where}: [space] {key!r}: an integer axis needs integer low and high")
+    if log and integer:
+        raise SpecError(f"{where}: [space] {key!r}: log applies to real-valued axes only")
+    if log and lo <= 0:
+        raise SpecError(f"{where}: [space] {key!r}: a log axis needs low > 0, got {lo!r}")
+    if isinstance(default, (bool, str, tuple)):
+        raise SpecError(
+            f"{where}: [space] {key!r} is not a number: give it as {{ values = [...] }}"
+        )
+    return Axis(key, low=lo, high=hi, log=log, integer=integer)
+
+
+def parse_spec(
+    document: Mapping[str, Any], source: str = "spec", *, check: bool = True
+) -> SweepSpec:
+    """Check a parsed TOML document and build its :class:`SweepSpec`.
+
+    Every configuration of a grid (and every sampled axis at both ends, and every
+    categorical value) is built into a run configuration here, so a spec that
+    passes has no trial that fails on its options (``check=False`` skips that, for a
+    spec that was checked before, as in a Ray worker).
+
+    Raises:
+        SpecError: one line naming ``source``, the key and what is valid.
+    """
+    from roadenv.training.config import MAX_SEED
+
+    src = str(source)
+    doc = dict(document)
+    _unknown(src, list(doc), SPEC_KEYS)
+    seeds_raw = doc.get("seeds", [0])
+    if not isinstance(seeds_raw, list) or not seeds_raw:
+        raise SpecError(f"{src}: seeds must be a non-empty list of integers, got {seeds_raw!r}")
+    seeds = tuple(_int(f"{src}: seeds", s, 0, MAX_SEED) for s in seeds_raw)
+    if len(set(seeds)) != len(seeds):
+        raise SpecError(f"{src}: seeds must be distinct, got {list(seeds)}")
+    search = _choice(f"{src}: search", doc.get("search", "grid"), SEARCHES)
+    scheduler = _choice(f"{src}: scheduler", doc.get("scheduler", "fifo"), SCHEDULERS)
+    metric = _choice(f"{src}: metric", doc.get("metric", "reward"), list(METRICS))
+    samples = _int(f"{src}: samples", doc.get("samples", 1), 1)
+    if search == "grid" and samples != 1:
+        raise SpecError(
+            f"{src}: samples applies to search = 'random' or 'optuna'; a grid runs every "
+            f"combination once per seed (got samples = {samples})"
+        )
+    search_seed = _int(f"{src}: search_seed", doc.get("search_seed", 0), 0)
+
+    asha = doc.get("asha", {})
+    if not isinstance(asha, dict):
+        raise SpecError(f"{src}: [asha] must be a table")
+    if asha and scheduler != "asha":
+        raise SpecError(f"{src}: [asha] is given but scheduler = {scheduler!r}")
+    _unknown(f"{src}: [asha]", list(asha), ASHA_KEYS)
+    grace = asha.get("grace_period")
+    if grace is not None:
+        grace = _int(f"{src}: asha.grace_period", grace, 1)
+    reduction = _int(f"{src}: asha.reduction_factor", asha.get("reduction_factor", 2), 2)
+
+    hyper_by_algo = _hyperparameter_defaults()
+    hyper: dict[str, Any] = {}
+    for d in hyper_by_algo.values():
+        for k, v in d.items():
+            if k in hyper and type(hyper[k]) is not type(v):
+                hyper[k] = None  # typed differently by PPO and SAC: checked by the preset
+            else:
+                hyper.setdefault(k, v)
+    env_defaults = _env_defaults()
+
+    train_raw = doc.get("train", {})
+    if not isinstance(train_raw, dict):
+        raise SpecError(f"{src}: [train] must be a table")
+    train: dict[str, Any] = {}
+    env: dict[str, Any] = {}
+    for k, v in train_raw.items():
+        if k == "env":
+            env = _env_table(src, v, env_defaults)
+        elif k == "seed":
+            raise SpecError(f"{src}: train.seed: give the seeds as the top-level 'seeds' list")
+        elif k in ("algo", "preset"):
+            if not isinstance(v, str):
+                raise SpecError(f"{src}: train.{k} must be a string, got {v!r}")
+            train[k] = v
+        elif k in ("timesteps", "n_envs", "checkpoint_freq", "eval_freq"):
+            train[k] = _int(f"{src}: train.{k}", v, 1 if k in ("timesteps", "n_envs") else 0)
+        elif k in ("eval_val_episodes", "eval_episodes"):
+            train[k] = _int(f"{src}: train.{k}", v, 1)
+        elif k == "eval_seed":
+            train[k] = _int(f"{src}: train.{k}", v, 0)
+        elif k == "baselines":
+            names = [v] if isinstance(v, str) else v
+            if (
+                not isinstance(names, list)
+                or not names
+                or not all(isinstance(n, str) for n in names)
+            ):
+                raise SpecError(f"{src}: train.baselines must be 'auto' or a list of law names")
+            from agents import check_agent_name
+
+            for n in names:
+                if n != "auto":
+                    try:
+                        check_agent_name(n)
+                    except ValueError as exc:
+                        raise SpecError(f"{src}: train.baselines: {exc}") from exc
+            train[k] = names
+        elif k in hyper:
+            train[k] = _coerce(f"{src}: train.{k}", v, hyper[k])
+        else:
+            valid = [*CONFIG_KEYS, *RUN_KEYS, "env", *hyper]
+            raise SpecError(f"{src}: unknown key 'train.{k}'; valid keys: {', '.join(valid)}")
+
+    def check_not_fixed(key: str, table: str) -> None:
+        if key.startswith("env."):
+            parts = key.split(".")[1:]
+            node: Any = env
+            for p in parts:
+                if not isinstance(node, dict) or p not in node:
+                    return
+                node = node[p]
+            raise SpecError(f"{src}: {key!r} is both set in [train.env] and swept in [{table}]")
+        if key in train:
+            raise SpecError(f"{src}: {key!r} is both set in [train] and swept in [{table}]")
+
+    grid_raw = doc.get("grid")
+    grid: dict[str, tuple[Any, ...]] = {}
+    if grid_raw is not None:
+        if not isinstance(grid_raw, dict):
+            raise SpecError(f"{src}: [grid] must be a table of KEY = [values]")
+        if not grid_raw:
+            raise SpecError(f"{src}: [grid] is empty: give at least one KEY = [values]")
+        for key, vals in grid_raw.items():
+            default, list_ok = _key_default(src, key, hyper, env_defaults)
+            if not isinstance(vals, list):
+                raise SpecError(f"{src}: [grid] {key!r} must be a list of values, got {vals!r}")
+            if not vals:
+                raise SpecError(f"{src}: [grid] {key!r} is empty: the grid has no configuration")
+            check_not_fixed(key, "grid")
+            grid[key] = tuple(_coerce(f"{src}: [grid] {key!r}", v, default, list_ok) for v in vals)
+            if len(set(map(repr, grid[key]))) != len(grid[key]):
+                raise SpecError(f"{src}: [grid] {key!r} lists a value twice: {vals!r}")
+
+    space_raw = doc.get("space")
+    space: dict[str, Axis] = {}
+    if space_raw is not None:
+        if not isinstance(space_raw, dict):
+            raise SpecError(f"{src}: [space] must be a table of KEY = {{ low, high }} axes")
+        if not space_raw:
+            raise SpecError(f"{src}: [space] is empty: give at least one axis")
+        for key, raw in space_raw.items():
+            default, list_ok = _key_default(src, key, hyper, env_defaults)
+            if key in grid:
+                raise SpecError(f"{src}: {key!r} is both in [grid] and in [space]")
+            check_not_fixed(key, "space")
+            ax = _axis(src, key, raw, default)
+            if ax.values is not None:
+                ax = dataclasses.replace(
+                    ax,
+                    values=tuple(
+                        _coerce(f"{src}: [space] {key!r}", v, default, list_ok) for v in ax.values
+                    ),
+                )
+                if search == "optuna" and not all(
+                    isinstance(v, (str, int, float, bool)) for v in ax.values
+                ):
+                    raise SpecError(
+                        f"{src}: [space] {key!r}: optuna takes single values (numbers, "
+                        "strings, booleans) as categorical values, not lists"
+                    )
+            space[key] = ax
+
+    if search == "grid" and space:
+        raise SpecError(f"{src}: [space] is sampled by search = 'random' or 'optuna', not 'grid'")
+    if search != "grid" and not space:
+        raise SpecError(f"{src}: search = {search!r} needs a [space] of axes to sample")
+    if search == "optuna" and grid:
+        raise SpecError(
+            f"{src}: optuna proposes every value; give the [grid] axes as [space] "
+            "axes with values = [...]"
+        )
+
+    spec = SweepSpec(
+        seeds=seeds,
+        search=search,
+        samples=samples,
+        metric=metric,
+        scheduler=scheduler,
+        search_seed=search_seed,
+        grace_period=grace,
+        reduction_factor=reduction,
+        train=train,
+        env=env,
+        grid=grid,
+        space=space,
+        source=src,
+        document=copy.deepcopy(doc),
+    )
+    if check:
+        _check_configurations(spec)
+    return spec
+
+
+def _check_configurations(spec: SweepSpec) -> None:
+    """Build every configuration a trial can have (SpecError names the first bad one)."""
+    src = spec.source
+    if spec.search == "optuna":
+        axes = list(spec.space.values())
+        base = {ax.key: ax.ends()[0] for ax in axes}
+        points = [base] + [{**base, ax.key: v} for ax in axes for v in ax.ends()[1:]]
+        points.append({ax.key: ax.ends()[-1] for ax in axes})
+    else:
+        points = spec.points()
+    built = [spec.build(p, spec.seeds[0]) for p in points]
+    from roadenv.evaluation.seeds import check_evaluation_seeds
+
+    for cfg, opts in built:
+        if opts.eval_episodes < 1:
+            raise SpecError(f"{src}: train.eval_episodes must be >= 1 (a trial's test roads)")
+        try:
+            check_evaluation_seeds(opts.eval_seed, opts.eval_episodes)
+        except ValueError as exc:
+            raise SpecError(f"{src}: train.eval_seed: {exc}") from exc
+        needs_validation = spec.scheduler == "asha" or spec.search == "optuna"
+        if needs_validation and opts.eval_freq < 1:
+            why = "ASHA stops" if spec.scheduler == "asha" else "optuna ranks"
+            raise SpecError(
+                f"{src}: train.eval_freq must be > 0 with scheduler = {spec.scheduler!r} and "
+                f"search = {spec.search!r}: {why} trials on the validation {spec.metric}"
+            )
+        if needs_validation and opts.eval_freq > cfg.timesteps:
+            raise SpecError(
+                f"{src}: train.eval_freq ({opts.eval_freq}) must be at most the budget "
+                f"({cfg.timesteps} steps) so that every trial reports a validation {spec.metric}"
+            )
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The TOML document of ``path``; SpecError for a missing file or bad TOML."""
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - Python 3.10
+        import tomli as tomllib
+    p = Path(path)
+    if not p.is_file():
+        raise SpecError(f"{p}: no such spec file")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{p}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise SpecError(f"{p}: not a text file: {exc}") from exc
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and check the TOML spec at ``path`` (see :func:`parse_spec`)."""
+    return parse_spec(read_toml(path), source=str(path))
+
+
+def spec_from_json(text: str) -> SweepSpec:
+    """The spec of :meth:`SweepSpec.to_json` (in a Ray worker)."""
+    d = json.loads(text)
+    return parse_spec(d["document"], source=d["source"], check=False)
