@@ -186,17 +186,27 @@ class _Tracker:
 
 
 def _error_message(ray_trial: Any, record: Mapping[str, Any] | None) -> str:
+    """One line: the trial's own record of its exception, else Ray Tune's error files."""
     if record is not None and record.get("message"):
         return str(record["message"])
-    err = None
-    try:
-        err = ray_trial.get_pickled_error()
-    except Exception:  # noqa: BLE001 - a missing or unreadable error file
-        err = None
-    cause = getattr(err, "cause", None) or err
-    if cause is None:
-        return "the trial failed (no error message was recorded)"
-    return f"{type(cause).__name__}: {' '.join(str(cause).split())}"[:2000]
+    cause: Any = None
+    path = ray_trial.pickled_error_file  # the driver's copy (storage is synced later)
+    if path and Path(path).is_file():
+        from ray import cloudpickle
+
+        try:
+            err = cloudpickle.loads(Path(path).read_bytes())
+            cause = getattr(err, "cause", None) or err
+        except Exception:  # noqa: BLE001 - an error that cannot be unpickled here
+            cause = None
+    if cause is not None:
+        text = f"{type(cause).__name__}: {cause}"
+    elif ray_trial.error_file and Path(ray_trial.error_file).is_file():
+        lines = [x for x in Path(ray_trial.error_file).read_text().splitlines() if x.strip()]
+        text = lines[-1] if lines else "the trial failed"
+    else:
+        text = "the trial failed (no error message was recorded)"
+    return " ".join(text.split())[:2000]
 
 
 def _row_summary(row: Mapping[str, Any]) -> str:
@@ -261,8 +271,8 @@ class _Progress(Callback):  # type: ignore[misc]
     def on_trial_result(
         self, iteration: int, trials: list, trial: Any, result: dict, **info: Any
     ) -> None:
-        if result.get("final"):
-            return
+        if result.get("final") or not result.get("timesteps"):
+            return  # the final result and the start report are not validations
         tr = self.tracker
         t = tr.trial(trial)
         value = float(result.get(tr.spec.tune_metric, float("nan")))

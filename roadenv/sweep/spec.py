@@ -687,13 +687,15 @@ def parse_spec(
 def _check_configurations(spec: SweepSpec) -> None:
     """Build every configuration a trial can have (SpecError names the first bad one)."""
     src = spec.source
-    if spec.search == "optuna":
+    points = [] if spec.search == "optuna" else spec.points()
+    if spec.space:
+        # Every axis at both ends (and every categorical value), so that a range that
+        # reaches past an option's valid values is an error, not a draw that may fail.
         axes = list(spec.space.values())
-        base = {ax.key: ax.ends()[0] for ax in axes}
-        points = [base] + [{**base, ax.key: v} for ax in axes for v in ax.ends()[1:]]
-        points.append({ax.key: ax.ends()[-1] for ax in axes})
-    else:
-        points = spec.points()
+        first = {k: v[0] for k, v in spec.grid.items()}
+        base = {**first, **{ax.key: ax.ends()[0] for ax in axes}}
+        points += [base] + [{**base, ax.key: v} for ax in axes for v in ax.ends()[1:]]
+        points.append({**first, **{ax.key: ax.ends()[-1] for ax in axes}})
     built = [spec.build(p, spec.seeds[0]) for p in points]
     from roadenv.evaluation.seeds import check_evaluation_seeds
 

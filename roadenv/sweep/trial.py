@@ -22,12 +22,14 @@ Faults:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
 import time
 import traceback
 import warnings
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +39,7 @@ from roadenv.sweep.spec import METRICS, SweepSpec, Trial, spec_from_json
 TRIALS_DIR = "trials"
 RECORD = "trial.json"
 TRIAL_LOG = "trial.log"
+LOCK = ".trial.lock"
 RECORD_VERSION = 1
 #: Per-road metrics kept in ``trial.json`` (for the seed aggregation of the summary).
 PER_ROAD_METRICS = ("mean_reward", "body_acc_weighted_rms", "tire_force_rms")
@@ -127,6 +130,9 @@ def run_trial(config: dict[str, Any], *, spec_json: str, out_dir: str) -> None:
     if done is not None and done.get("status") == "ok":
         tune.report(final_report(spec, done))  # finished before: never trains again
         return
+    # A first report names the node, so that even a trial that fails before its first
+    # validation has one (its metric is NaN at step 0: no scheduler rung is that low).
+    tune.report({"timesteps": 0, spec.tune_metric: math.nan, "node": node, "final": 0})
     record: dict[str, Any] = {
         "record_version": RECORD_VERSION,
         "trial": trial.name,
@@ -139,7 +145,14 @@ def run_trial(config: dict[str, Any], *, spec_json: str, out_dir: str) -> None:
         "run_dir": str(run),
     }
     try:
-        _train_and_evaluate(spec, trial, run, node, record, tune.report)
+        run.mkdir(parents=True, exist_ok=True)
+        with _exclusive(run, trial.name):
+            done = read_record(run)  # a process that held the lock may have finished it
+            if done is not None and done.get("status") == "ok":
+                record = done
+            else:
+                _train_and_evaluate(spec, trial, run, node, record, tune.report)
+                atomic_write_text(run / RECORD, json.dumps(record, indent=2) + "\n")
     except Exception as exc:
         record["message"] = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
         record["traceback"] = traceback.format_exc()
@@ -151,6 +164,32 @@ def run_trial(config: dict[str, Any], *, spec_json: str, out_dir: str) -> None:
     tune.report(final_report(spec, record))
 
 
+@contextlib.contextmanager
+def _exclusive(run: Path, name: str) -> Iterator[None]:
+    """Hold an exclusive lock on the run directory while the trial trains in it.
+
+    A worker of a killed driver can train on for a few seconds before Ray ends it; the
+    restarted trial waits for it here, then resumes from the checkpoint it left. The
+    lock is released when its process ends, however it ends.
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not on Linux / macOS
+        yield
+        return
+    with open(run / LOCK, "a") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            with open(run / TRIAL_LOG, "a") as log:
+                print(f"--- trial {name}: waiting for the process that still trains it", file=log)
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 def _train_and_evaluate(
     spec: SweepSpec,
     trial: Trial,
@@ -159,6 +198,7 @@ def _train_and_evaluate(
     record: dict[str, Any],
     report: Any,
 ) -> None:
+    """Train (or resume) the run in ``run``, evaluate it, and fill ``record`` in."""
     from roadenv.training import train
     from roadenv.training.checkpoint import CHECKPOINT_DIR, LATEST
     from roadenv.training.cli import _reward_label
@@ -167,8 +207,6 @@ def _train_and_evaluate(
 
     cfg, opts = spec.build(trial.point, trial.seed)
     column = METRICS[spec.metric][0]
-    run.mkdir(parents=True, exist_ok=True)
-    resume = (run / CHECKPOINT_DIR / LATEST).is_file()
 
     def on_validation(step: int, row: dict[str, float]) -> None:
         if step >= cfg.timesteps:
@@ -177,9 +215,14 @@ def _train_and_evaluate(
 
     t0 = time.perf_counter()
     with open(run / TRIAL_LOG, "a") as log, warnings.catch_warnings():
+        resume = (run / CHECKPOINT_DIR / LATEST).is_file()
         warnings.filterwarnings("ignore", message="The `render_mode` attribute")
         how = "resuming from its last checkpoint" if resume else "fresh"
-        print(f"--- trial {trial.name} on node {node}: {how}", file=log, flush=True)
+        print(
+            f"--- trial {trial.name} on node {node} (pid {os.getpid()}): {how}",
+            file=log,
+            flush=True,
+        )
         command = f"roadenv sweep {spec.source} --out {run.parent.parent} (trial {trial.name})"
         result = train(
             cfg,
@@ -217,4 +260,3 @@ def _train_and_evaluate(
         session_seconds=round(time.perf_counter() - t0, 2),
         val_metric=_finite(_last_validation(run, column)),
     )
-    atomic_write_text(run / RECORD, json.dumps(record, indent=2) + "\n")
