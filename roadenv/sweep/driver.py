@@ -220,27 +220,19 @@ def _row_summary(row: Mapping[str, Any]) -> str:
     return str(row.get("message"))
 
 
-#: Live trackers by sweep directory. Ray Tune pickles the run config (and so this
-#: callback) into ``tune/tuner.pkl`` and unpickles it on restore: the callback carries
-#: only its key, and finds the tracker of the running :func:`run_sweep` here.
-_TRACKERS: dict[str, _Tracker] = {}
+#: The tracker of the running :func:`run_sweep` (one Tuner runs at a time in a
+#: process). Ray Tune pickles the run config, and so the callback, into
+#: ``tune/tuner.pkl`` and unpickles it on restore: the callback keeps no state of its
+#: own and reports to this tracker.
+_ACTIVE: list[_Tracker] = []
 
 
 class _Progress(Callback):  # type: ignore[misc]
     """Ray Tune callback: a row per finished trial, the results files, progress lines."""
 
-    def __init__(self, key: str) -> None:
-        self.key = key
-
-    def __getstate__(self) -> dict[str, Any]:
-        return {"key": self.key}
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.key = state["key"]
-
     @property
     def tracker(self) -> _Tracker:
-        return _TRACKERS[self.key]
+        return _ACTIVE[-1]
 
     def _seed(self, trials: list) -> None:
         """Rows of the trials that had finished before a restore (no event comes for them)."""
@@ -361,13 +353,10 @@ def run_sweep(
             kwargs["num_cpus"] = num_cpus or os.cpu_count() or 1
         ray.init(address=address, **kwargs)
         started = True
-    key = str(out_dir)
     try:
-        return _fit(
-            ray, spec, out_dir, key, resume and restorable, max_concurrent, progress, stream
-        )
+        return _fit(ray, spec, out_dir, resume and restorable, max_concurrent, progress, stream)
     finally:
-        _TRACKERS.pop(key, None)
+        _ACTIVE.clear()
         if started:
             ray.shutdown()
 
@@ -376,7 +365,6 @@ def _fit(
     ray: Any,
     spec: SweepSpec,
     out: Path,
-    key: str,
     restore: bool,
     max_concurrent: int | None,
     progress: bool,
@@ -395,12 +383,20 @@ def _fit(
         trials = spec.trials()
         total = len(trials)
         param_space = {"trial": tune.grid_search([t.to_dict() for t in trials])}
-    tracker = _TRACKERS[key] = _Tracker(spec, out, total, stream, progress)
-    how = "resuming" if restore else "starting"
-    tracker.say(
-        f"{how} {total} trials ({spec.search}, {spec.scheduler}) on {nodes} Ray node(s) with "
-        f"{cpus} CPUs, at most {max_concurrent or cpus} at once; results in {out}"
-    )
+    tracker = _Tracker(spec, out, total, stream, progress)
+    _ACTIVE[:] = [tracker]
+    if restore:
+        tracker.say(
+            f"resuming {total} trials ({spec.search}, {spec.scheduler}) on {nodes} Ray node(s) "
+            f"with {cpus} CPUs; results in {out}"
+        )
+        if max_concurrent is not None:
+            tracker.say("note: a resumed sweep keeps the --max-concurrent it started with")
+    else:
+        tracker.say(
+            f"starting {total} trials ({spec.search}, {spec.scheduler}) on {nodes} Ray node(s) "
+            f"with {cpus} CPUs, at most {max_concurrent or cpus} at once; results in {out}"
+        )
     trainable = tune.with_resources(
         tune.with_parameters(run_trial, spec_json=spec.to_json(), out_dir=str(out)), {"cpu": 1}
     )
@@ -417,7 +413,7 @@ def _fit(
             name=TUNE_DIR,
             storage_path=str(out),
             verbose=0,
-            callbacks=[_Progress(key)],
+            callbacks=[_Progress()],
             failure_config=tune.FailureConfig(max_failures=0),
         )
         tuner = tune.Tuner(

@@ -73,7 +73,7 @@ def plot_front(spec: SweepSpec, summaries: Sequence[ConfigSummary]) -> Figure:
             lw=0.9,
         )
         ax.annotate(
-            _label(s.point, keys) + f" ({c.seeds} seeds)",
+            _label(s.point, keys) + f" ({c.seeds} seed{'' if c.seeds == 1 else 's'})",
             (t.iqm, c.iqm),
             xytext=(5, 4),
             textcoords="offset points",

@@ -47,6 +47,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -139,39 +140,45 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def _coerce(where: str, value: Any, default: Any, tuple_ok: bool = False) -> Any:
-    """``value`` (from TOML) in the type of the option's ``default``; SpecError if it cannot be."""
+def _coerce(where: str, value: Any, default: Any, list_ok: bool = False) -> Any:
+    """``value`` (from TOML) as the option's type, the type of its ``default``.
+
+    A list becomes a tuple where the option takes one (``net_arch``; ``list_ok``:
+    ``road_class``, ``speed_kmh``, ``payload_kg``). A ``default`` of None (no default,
+    or PPO and SAC type it differently) keeps the value as given; the preset or the
+    env then checks it. SpecError for a value of the wrong type.
+    """
+    if isinstance(value, dict):
+        raise SpecError(f"{where}: expected a value, got a table")
     if isinstance(value, list):
-        if not (tuple_ok or isinstance(default, tuple)):
+        if not (list_ok or isinstance(default, tuple)):
             raise SpecError(f"{where}: expected a single value, got the list {value!r}")
         if isinstance(default, tuple) and default and _is_number(default[0]):
             if not all(_is_number(x) for x in value):
                 raise SpecError(f"{where}: expected a list of numbers, got {value!r}")
         return tuple(value)
-    if isinstance(value, dict):
-        raise SpecError(f"{where}: expected a value, got a table")
+    if default is None:
+        return value
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise SpecError(f"{where}: expected true or false, got {value!r}")
         return value
-    if isinstance(default, int) and not tuple_ok:
+    if isinstance(default, int):
         if isinstance(value, float) and value.is_integer():
             return int(value)
-        if isinstance(value, bool) or not isinstance(value, int):
+        if not (isinstance(value, int) and not isinstance(value, bool)):
             raise SpecError(f"{where}: expected an integer, got {value!r}")
         return value
-    if isinstance(default, float) or (tuple_ok and _is_number(default)):
+    if isinstance(default, float):
         if not _is_number(value):
             raise SpecError(f"{where}: expected a number, got {value!r}")
         return float(value)
-    if isinstance(default, str) and not isinstance(default, bool) and not tuple_ok:
-        # A few string options also take numbers (SAC's ent_coef "auto" or 0.1).
+    if isinstance(default, str):
+        # A few string options also take numbers (SAC's target_entropy: "auto" or -4.0).
         if isinstance(value, bool) or not isinstance(value, (str, int, float)):
             raise SpecError(f"{where}: expected a string, got {value!r}")
         return value
-    if isinstance(value, bool):
-        return value
-    return float(value) if isinstance(value, int) and _is_number(default) else value
+    return value
 
 
 @dataclass(frozen=True)
@@ -212,11 +219,12 @@ class Axis:
 
         if self.values is not None:
             return tune.choice(list(self.values))
+        lo, hi = self.ends()
         if self.integer:
-            return tune.randint(int(self.low or 0), int(self.high or 0) + 1)  # high exclusive
+            return tune.randint(lo, hi + 1)  # Tune's upper bound is exclusive
         if self.log:
-            return tune.loguniform(self.low, self.high)
-        return tune.uniform(self.low, self.high)
+            return tune.loguniform(lo, hi)
+        return tune.uniform(lo, hi)
 
 
 @dataclass(frozen=True)
@@ -435,14 +443,13 @@ def _key_default(
     raise SpecError(f"{src}: unknown key {key!r}; valid keys: {', '.join(valid)}")
 
 
-def _env_table(
-    where: str, table: Any, env_defaults: dict[str, Any], prefix: str = "env"
-) -> dict[str, Any]:
+def _env_table(where: str, table: Any, env_defaults: dict[str, Any]) -> dict[str, Any]:
+    """The ``[train.env]`` table, checked and typed (sub-tables ``reward`` and ``vehicle``)."""
     if not isinstance(table, dict):
-        raise SpecError(f"{where}: [train.{prefix}] must be a table")
+        raise SpecError(f"{where}: [train.env] must be a table")
     out: dict[str, Any] = {}
     for k, v in table.items():
-        if prefix == "env" and k in _NESTED_ENV:
+        if k in _NESTED_ENV:
             sub = env_defaults[k]
             if not isinstance(v, dict):
                 raise SpecError(f"{where}: [train.env.{k}] must be a table of its fields")
@@ -459,7 +466,7 @@ def _axis(where: str, key: str, raw: Any, default: Any) -> Axis:
     if not isinstance(raw, dict):
         raise SpecError(
             f"{where}: [space] {key!r} must be a table such as {{ low = 1e-4, high = 1e-3, "
-            "log = true }} or {{ values = [...] }}"
+            "log = true } or { values = [...] }"
         )
     _unknown(f"{where}: [space] {key!r}", list(raw), AXIS_KEYS)
     if "values" in raw:
@@ -645,7 +652,7 @@ def parse_spec(
                     ),
                 )
                 if search == "optuna" and not all(
-                    isinstance(v, (str, int, float, bool)) for v in ax.values
+                    isinstance(v, (str, int, float, bool)) for v in ax.ends()
                 ):
                     raise SpecError(
                         f"{src}: [space] {key!r}: optuna takes single values (numbers, "
@@ -720,7 +727,7 @@ def _check_configurations(spec: SweepSpec) -> None:
             )
 
 
-def read_toml(path: str | Path) -> dict[str, Any]:
+def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The TOML document of ``path``; SpecError for a missing file or bad TOML."""
     if sys.version_info >= (3, 11):
         import tomllib
@@ -737,7 +744,7 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise SpecError(f"{p}: not a text file: {exc}") from exc
 
 
-def load_spec(path: str | Path) -> SweepSpec:
+def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
     """Read and check the TOML spec at ``path`` (see :func:`parse_spec`)."""
     return parse_spec(read_toml(path), source=str(path))
 
