@@ -26,7 +26,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("spec", help="the sweep spec (TOML; see docs/sweep.md)")
-    p.add_argument("--out", required=True, help="sweep directory (trials/, results, summary)")
+    p.add_argument(
+        "--out", required=True, metavar="DIR", help="sweep directory (trials/, results, summary)"
+    )
     p.add_argument(
         "--address",
         default=None,

@@ -100,7 +100,7 @@ def _prepare_out(out: Path, spec: SweepSpec, resume: bool, spec_text: str | None
 
 
 class _Tracker:
-    """Rows of every trial Ray Tune knows, rebuilt on each event; progress on stderr."""
+    """One results row per finished trial (as Ray Tune reports them), and progress lines."""
 
     def __init__(self, spec: SweepSpec, out: Path, total: int, log: Any, progress: bool):
         self.spec = spec
@@ -163,20 +163,21 @@ class _Tracker:
         return row
 
     def write(self) -> list[Path]:
-        return write_results(self.out, self.spec, list(self.rows.values()))
+        rows = list(self.rows.values())
+        return write_results(self.out, self.spec, rows, trials_total=self.total)
 
     def say(self, text: str) -> None:
         if self.progress:
             print(f"sweep: {text}", file=self.log, flush=True)
 
-    def status_line(self) -> str:
+    def status_line(self, running: str = "running") -> str:
         rows = list(self.rows.values())
         ok = sum(r["status"] == "ok" for r in rows)
         stopped = sum(r["status"] == "stopped" for r in rows)
         failed = sum(r["status"] == "error" for r in rows)
         text = (
             f"{ok + stopped + failed} of {self.total} done ({ok} ok, {stopped} stopped), "
-            f"{len(self.running)} running, {failed} failed"
+            f"{len(self.running)} {running}, {failed} failed"
         )
         best = best_row(self.spec, rows)
         if best is not None:
@@ -245,7 +246,8 @@ class _Progress(Callback):  # type: ignore[misc]
                 tr.update(trial)
         if tr.rows:
             tr.write()
-            tr.say(f"{len(tr.rows)} trials had finished before: {tr.status_line()}")
+            n = len(tr.rows)
+            tr.say(f"{n} trial{'' if n == 1 else 's'} had finished before: {tr.status_line()}")
 
     def on_step_begin(self, iteration: int, trials: list, **info: Any) -> None:
         self._seed(trials)
@@ -350,8 +352,9 @@ def run_sweep(
             "logging_level": logging.WARNING,
         }
         if address is None:
+            # "local": a new instance even if a cluster runs on this machine.
             kwargs["num_cpus"] = num_cpus or os.cpu_count() or 1
-        ray.init(address=address, **kwargs)
+        ray.init(address=address or "local", **kwargs)
         started = True
     try:
         return _fit(ray, spec, out_dir, resume and restorable, max_concurrent, progress, stream)
@@ -433,7 +436,7 @@ def _fit(
         tracker.say(f"finished: {tracker.status_line()}")
     else:
         tracker.say(
-            f"interrupted: {tracker.status_line()}; continue with: roadenv sweep "
+            f"interrupted: {tracker.status_line('interrupted')}; continue with: roadenv sweep "
             f"{spec.source} --out {out} --resume"
         )
     return SweepResult(out_dir=out, rows=rows, complete=complete, files=files)
