@@ -277,6 +277,13 @@ def test_tiny_spec_of_the_tests_is_valid(tmp_path: Path) -> None:
     assert cfg.timesteps == 2048 and opts.eval_episodes == 2 and "episode_seconds" in TINY_TRAIN
 
 
+def test_the_example_spec_of_the_docs_is_valid() -> None:
+    spec = load_spec(ROOT / "docs" / "sweeps" / "tyre_weight.toml")
+    assert [t.name for t in spec.trials()][:2] == ["c000-s0", "c000-s1"] and len(spec.trials()) == 6
+    cfg, _ = spec.build(spec.points()[1], 0)
+    assert cfg.ride_config.reward.tyre == 0.55 and cfg.ride_config.preview_rear
+
+
 def test_importing_the_package_does_not_import_ray() -> None:
     code = "import sys, roadenv.sweep, roadenv.cli.main; print('ray' in sys.modules)"
     out = subprocess.run(
