@@ -5,7 +5,9 @@ Runs the same 4 trials (a grid of 2 reward weights x 2 seeds, each an ordinary
 ``2``, and prints both wall times, the ratio, and the core count. The ratio is what to
 compare across machines: on 2 idle cores it is at most 2, less the part of a trial
 that does not parallelise (Ray's scheduling, the worker start) and whatever else
-runs on the machine.
+runs on the machine. For that last part the run also measures the ceiling the
+machine allows at the time: the same busy loop in 2 processes at once against 1
+(2 on idle cores).
 
     python benchmarks/bench_sweep.py [--timesteps 16384] [--out DIR]
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import multiprocessing as mp
 import os
 import tempfile
 import time
@@ -36,6 +39,26 @@ baselines = ["lqr"]
 """
 
 
+def _spin(n: int) -> int:
+    acc = 0
+    for i in range(n):
+        acc = (acc + i * i) % 1_000_003
+    return acc
+
+
+def parallel_ceiling(n: int = 20_000_000) -> float:
+    """Work rate of 2 busy processes over 1, now (2 on two idle cores)."""
+    ctx = mp.get_context("spawn")
+    walls = []
+    for procs in (1, 2):
+        with ctx.Pool(procs) as pool:
+            pool.map(_spin, [1000] * procs)  # start the workers before timing
+            t0 = time.perf_counter()
+            pool.map(_spin, [n] * procs)
+            walls.append(time.perf_counter() - t0)
+    return 2.0 * walls[0] / walls[1]
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--timesteps", type=int, default=16_384, help="budget of each trial")
@@ -55,7 +78,8 @@ def main() -> None:
         num_cpus=cores, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING
     )
     try:
-        walls = {}
+        walls: dict[int, float] = {}
+        ceiling = float("nan")
         for n in (1, 2):
             t0 = time.perf_counter()
             res = run_sweep(spec, root / f"concurrent{n}", max_concurrent=n, progress=False)
@@ -67,10 +91,14 @@ def main() -> None:
                 f"(training {train:.1f} s summed over trials)",
                 flush=True,
             )
+            if n == 1:
+                ceiling = parallel_ceiling()
+                print(f"ceiling now: 2 busy processes do {ceiling:.2f}x the work of 1", flush=True)
     finally:
         ray.shutdown()
     print(
-        f"os.cpu_count() = {cores}; speed-up of 2 concurrent trials over 1: {walls[1] / walls[2]:.2f}x"
+        f"os.cpu_count() = {cores}; speed-up of 2 concurrent trials over 1: "
+        f"{walls[1] / walls[2]:.2f}x (ceiling now {ceiling:.2f}x)"
     )
     print(f"sweeps in {root}")
 
