@@ -277,6 +277,17 @@ def test_tiny_spec_of_the_tests_is_valid(tmp_path: Path) -> None:
     assert cfg.timesteps == 2048 and opts.eval_episodes == 2 and "episode_seconds" in TINY_TRAIN
 
 
+def test_the_spec_in_docs_sweep_md_is_valid(tmp_path: Path) -> None:
+    import re
+
+    text = (ROOT / "docs" / "sweep.md").read_text()
+    block = re.search(r"```toml\n(.*?)```", text, re.S)
+    assert block is not None
+    (tmp_path / "doc.toml").write_text(block.group(1))
+    spec = load_spec(tmp_path / "doc.toml")
+    assert len(spec.points()) == 4 * 2 and spec.scheduler == "asha" and spec.metric == "comfort"
+
+
 def test_the_example_spec_of_the_docs_is_valid() -> None:
     spec = load_spec(ROOT / "docs" / "sweeps" / "tyre_weight.toml")
     assert [t.name for t in spec.trials()][:2] == ["c000-s0", "c000-s1"] and len(spec.trials()) == 6
