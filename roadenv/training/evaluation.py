@@ -127,28 +127,68 @@ def _law(name: str, env_options: Mapping[str, Any]) -> Any:
     return make_agent(name, make_config(**env_options, **default_env_options(name)))
 
 
+#: Laws that are not controllers to compare against (fixed dampers).
+FIXED_DAMPERS = ("passive", "soft", "hard")
+
+
+def same_information_laws(layout: Any) -> list[str]:
+    """The classical laws that read only what a policy with this layout reads.
+
+    A law is admissible if it binds to the layout (a RideConfig or an env): binding
+    resolves its channels by name, so it succeeds exactly when every channel the law
+    reads is in the policy's observation (``lqr`` on the full state, ``preview_lqr``
+    with the preview too, the sensor laws and the ``_kf`` laws on the sensors).
+    """
+    from agents import AGENTS, make_agent
+
+    names = []
+    for name in AGENTS:
+        if name in FIXED_DAMPERS:
+            continue
+        try:
+            make_agent(name, layout)
+        except ValueError:
+            continue
+        names.append(name)
+    return names
+
+
 def best_classical(
-    episodes: int,
-    seed: int,
+    layout_options: Mapping[str, Any],
     conditions: Sequence[tuple[str, float]],
     env_options: Mapping[str, Any],
+    episodes: int | None = None,
+    seed: int | None = None,
 ) -> str:
-    """The classical law (tuned gains, not passive) with the best mean reward on these roads."""
-    from agents import AGENTS
-    from roadenv.evaluation import REFERENCE, evaluate
+    """The best classical law with the policy's information, picked on the TUNING roads.
 
-    names = [n for n in AGENTS if n != REFERENCE]
-    res = evaluate(
-        {n: _law(n, env_options) for n in names},
-        episodes=episodes,
-        seed=seed,
-        conditions=conditions,
-        env_options=env_options,
-        progress=False,
-        psd=False,
-    )
-    c = res.conditions[0]
-    return max(names, key=lambda n: c.stats[n]["mean_reward"].mean)
+    Every law of :func:`same_information_laws` drives the tuning roads (seeds
+    1000.., never the test roads) at the first condition with the policy's
+    observation layout and the default reward; the one with the best mean reward per
+    step is the policy's reference.
+    """
+    from agents import make_agent
+    from roadenv.envs.config import make_config
+    from roadenv.evaluation.rollout import env_for, rollout
+    from roadenv.evaluation.seeds import DEFAULT_TUNING_SEEDS, check_tuning_seeds
+
+    n = episodes if episodes is not None else len(DEFAULT_TUNING_SEEDS)
+    s0 = seed if seed is not None else DEFAULT_TUNING_SEEDS.start
+    check_tuning_seeds(s0, n)
+    cls, speed = conditions[0]
+    kwargs = {**env_options, **layout_options, "road_class": cls, "speed_kmh": speed}
+    names = same_information_laws(make_config(**kwargs))
+    if not names:
+        raise ValueError(f"no classical law reads only the channels of {dict(layout_options)}")
+    env = env_for(n, kwargs)
+    scores = {
+        name: float(
+            rollout(make_agent(name, env), env, s0, record=False).metrics["mean_reward"].mean()
+        )
+        for name in names
+    }
+    env.close()
+    return max(names, key=lambda name: scores[name])
 
 
 def target_check(result: Any, name: str, best: str) -> TargetCheck | None:
@@ -187,10 +227,13 @@ def evaluate_run(
     conditions = _conditions(config.env_kwargs)
     env_options = _shared_env_options(config.env_kwargs)
     names = [b for b in options.baselines if b != "auto"]
+    from roadenv.evaluation import POLICY_ENV_KEYS
+
+    layout = {k: v for k, v in config.env_kwargs.items() if k in POLICY_ENV_KEYS}
     best = None
     if "auto" in options.baselines:
-        best = best_classical(options.eval_episodes, options.eval_seed, conditions, env_options)
-        print(f"best classical law on the test roads: {best}", file=out)
+        best = best_classical(layout, conditions, env_options)
+        print(f"best classical law with the policy's information (tuning roads): {best}", file=out)
         if best not in names:
             names.insert(0, best)
     if best is None:

@@ -59,9 +59,9 @@ def test_train_py_smoke_run_writes_a_complete_run_directory(
         env={**os.environ, "TMPDIR": str(scratch)},
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    # Nothing outside the run directory: SB3 makes an SB3-<date> folder in the temp
-    # directory when it has no logger folder.
-    assert list(scratch.iterdir()) == []
+    # Nothing of ours outside the run directory: SB3 makes an SB3-<date> folder in the
+    # temp directory when it has no logger folder (torch may keep its own caches there).
+    assert [p.name for p in scratch.iterdir() if p.name.startswith("SB3-")] == []
     for name in ("model.zip", "vecnormalize.pkl", "config.json", "command.txt",
                  "training.json", "learning_curve.png", "episodes.csv"):  # fmt: skip
         assert (run / name).is_file(), name
@@ -380,3 +380,21 @@ def test_time_to_target_is_the_first_validation_meeting_both(tmp_path: Path) -> 
     assert time_to_target(tmp_path) == {"timesteps": 3000.0, "wall_s": 14.0}
     assert time_to_target(tmp_path, comfort_pct=-25.0) is None
     assert time_to_target(tmp_path / "none") is None
+
+
+def test_the_reference_law_has_the_policys_information() -> None:
+    from roadenv.envs.config import make_config
+    from roadenv.training.evaluation import same_information_laws
+
+    sensors = same_information_laws(make_config())
+    assert {"skyhook", "sh_add", "lqr_kf"} <= set(sensors)
+    # The full-state laws do not bind to the sensors (a preview law without a preview
+    # in the layout is its zero-preview case, the same information).
+    assert not {"lqr", "preview_lqr", "passive"} & set(sensors)
+    full = same_information_laws(make_config(obs_mode="full"))
+    assert "lqr" in full and "skyhook" not in full and "lqr_kf" not in full
+    preview = make_config(preview_points=10, preview_distance=3.0, preview_rear=True)
+    assert "preview_lqr_kf" in same_information_laws(preview)
+    assert "preview_lqr" in same_information_laws(make_config(obs_mode="full", **{
+        k: getattr(preview, k) for k in ("preview_points", "preview_distance", "preview_rear")
+    }))  # fmt: skip
