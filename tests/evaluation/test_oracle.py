@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import roadenv  # noqa: F401  (registers RoadRide-v0)
-from agents import make_agent
+from agents import default_env_options, make_agent
 from roadenv.cli.main import main
 from roadenv.envs.config import make_config
 from roadenv.evaluation import (
@@ -55,6 +55,16 @@ def test_oracle_starts_from_lqr_and_beats_it(oracle_on_test_road) -> None:
     assert res.actions.shape == (SHORT.n_steps, 4) and res.actions.dtype == np.float32
     assert np.all(np.abs(res.actions) <= 1.0)
     assert res.iterations <= 40 and res.evaluations >= res.iterations and res.seconds > 0.0
+
+
+def test_oracle_beats_preview_lqr_from_its_commands() -> None:
+    """Started from the best causal law with the same preview, the oracle improves on it."""
+    res = solve_oracle(SHORT, TEST_ROAD, warm_start="preview_lqr", maxiter=25)
+    env = env_for(1, {"episode_seconds": 3.0, **default_env_options("preview_lqr")})
+    law = make_agent("preview_lqr", env)
+    ref = float(rollout(law, env, TEST_ROAD, record=False).metrics["mean_reward"][0])
+    assert res.warm_start_mean_reward == pytest.approx(ref, rel=1e-12)
+    assert res.mean_reward > ref + 0.05 * abs(ref)
 
 
 def test_oracle_is_never_worse_than_its_warm_start(oracle_on_test_road) -> None:
