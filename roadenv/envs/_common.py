@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
 from gymnasium import spaces
 
 from roadenv.envs import core as ec
+from roadenv.envs.config import ROAD_CLASSES
 from roadenv.vehicle import core as vc
 
 
@@ -64,25 +66,81 @@ INFO_FIELDS: dict[str, tuple[str, int | slice]] = {
 }
 
 
-def info_arrays(core: ec.RideCore) -> dict[str, np.ndarray]:
-    """Every info field for all envs, as arrays with a leading batch axis (copies)."""
-    info = {name: getattr(core, src)[:, col].copy() for name, (src, col) in INFO_FIELDS.items()}
-    info["speed_kmh"] = core.pos[:, 1] * 3.6
-    info["payload_kg"] = core.payload.copy()
-    info["liftoff"] = core.flags[:, ec.F_LIFTOFF].copy()
-    info["overtravel"] = core.flags[:, ec.F_OVERTRAVEL].copy()
+#: Info entries computed from the core's per-env arrays (not a column of one array).
+#: With :data:`INFO_FIELDS` these are every key of ``info``, in order.
+INFO_EXTRA: tuple[str, ...] = (
+    "speed_kmh",  # forward speed this episode [km/h]
+    "payload_kg",  # added sprung mass this episode [kg]
+    "road_class_index",  # ISO 8608 class this episode: 0 = A, ..., 7 = H (config.ROAD_CLASSES)
+    "liftoff",  # a wheel has been airborne for liftoff_seconds (terminates)
+    "overtravel",  # a deflection past the bump stop by more than overtravel (terminates)
+)
+#: The boolean flags among them.
+FLAG_KEYS: tuple[str, ...] = ("liftoff", "overtravel")
+#: Every info key, in order.
+INFO_KEYS: tuple[str, ...] = (*INFO_FIELDS, *INFO_EXTRA)
+
+
+@functools.lru_cache(maxsize=64)
+def _iso_class_indices(classes: tuple[str, ...]) -> np.ndarray:
+    """ISO 8608 class index (0 = A, ..., 7 = H) of each of a config's road classes."""
+    return np.array([ROAD_CLASSES.index(c) for c in classes], dtype=np.int64)
+
+
+def _info_values(core: ec.RideCore, at: int | slice) -> dict[str, Any]:
+    """Every info field of env ``at`` (an index) or of the envs ``at`` (a slice).
+
+    The one source of ``info`` for every layer: float64 for the signals, int64 for the
+    class index, bool for the flags; a corner field is an array of four (FL FR RL RR).
+    For a slice every value is a new array with a leading env axis; for an index the
+    scalars are numpy scalars and the corner arrays new arrays of four.
+    """
+    info = {name: getattr(core, src)[at, col] for name, (src, col) in INFO_FIELDS.items()}
+    info["speed_kmh"] = core.pos[at, 1] * 3.6
+    info["payload_kg"] = core.payload[at]
+    info["road_class_index"] = _iso_class_indices(core.config.road_classes)[
+        core.road_class_index[at]
+    ]
+    info["liftoff"] = core.flags[at, ec.F_LIFTOFF]
+    info["overtravel"] = core.flags[at, ec.F_OVERTRAVEL]
+    for name, v in info.items():
+        if isinstance(v, np.ndarray):
+            info[name] = v.copy()
+    return info
+
+
+def info_arrays(core: ec.RideCore, mask: np.ndarray | None = None) -> dict[str, Any]:
+    """The info of a vector env: every field for all envs, with Gymnasium's ``_key`` masks.
+
+    Laid out exactly as ``gymnasium.vector.SyncVectorEnv`` batches the single env's
+    :func:`info_row`: ``info[key]`` has a leading env axis and ``info["_" + key]`` is a
+    bool array that is True for the envs that report ``key``. With ``mask`` (bool, one
+    per env) only those envs report: the others' values are zero, as in a
+    ``SyncVectorEnv``'s ``final_info``.
+    """
+    values = _info_values(core, slice(None))
+    n = core.batch_size
+    has = np.ones(n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    info: dict[str, Any] = {}
+    for name, v in values.items():
+        if mask is not None:
+            v[~has] = 0
+        info[name] = v
+        info["_" + name] = has.copy()
     return info
 
 
 def info_row(core: ec.RideCore, b: int) -> dict[str, Any]:
-    """Every info field of env ``b`` (floats, and arrays of four for the corners)."""
-    info: dict[str, Any] = {}
-    for name, (src, col) in INFO_FIELDS.items():
-        v = getattr(core, src)[b, col]
-        info[name] = v.copy() if isinstance(col, slice) else float(v)
-    info["speed_kmh"] = float(core.pos[b, 1] * 3.6)
-    info["payload_kg"] = float(core.payload[b])
-    info["road_class"] = core.config.road_classes[int(core.road_class_index[b])]
-    info["liftoff"] = bool(core.flags[b, ec.F_LIFTOFF])
-    info["overtravel"] = bool(core.flags[b, ec.F_OVERTRAVEL])
+    """The info of env ``b`` as a single env reports it: :func:`info_arrays`'s values of
+    one env, numbers only, each with a numpy dtype.
+
+    A float is a ``numpy.float64`` (a subclass of Python's float), the class index a
+    ``numpy.int64``, a corner field a float64 array of four, and a flag a 0-d bool
+    array: ``gymnasium.vector.SyncVectorEnv`` batches a numpy bool scalar as an object
+    array, and TorchRL's info reader needs a ``dtype`` (a Python bool has none), so a
+    0-d array is the one form both batch as bool.
+    """
+    info = _info_values(core, int(b))
+    for name in FLAG_KEYS:
+        info[name] = np.array(info[name])
     return info

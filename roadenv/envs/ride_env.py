@@ -91,7 +91,12 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     its coefficient applied, is in `info` (`reward_comfort`, ...), with the raw
     signals for episode ride metrics: `weighted_acc`, `body_acc`, `pitch`, `roll`,
     `tire_force` (4), `deflection` (4), `bump_force` (4), `damper_energy` (J this
-    step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`, `road_class`.
+    step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`,
+    `road_class_index` (the episode's ISO 8608 class, 0 = A ... 7 = H), and the
+    flags `liftoff` and `overtravel`. Every value is a number: a float, an int, a
+    bool or a float64 array of four (FL, FR, RL, RR), so the vector env (which adds
+    Gymnasium's `_key` masks), a `SyncVectorEnv` of single envs and TensorDict-based
+    libraries (TorchRL) all see the same keys and types.
 
     ## Starting State
 
@@ -123,6 +128,11 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Version History
 
     * v0: initial release.
+    * v0, info change (0.1.0, before any release): `info["road_class"]` (a letter)
+      became `info["road_class_index"]` (an int, 0 = A ... 7 = H), so that `info`
+      holds numbers only, and the native vector env's info carries Gymnasium's
+      `_key` masks; keys, dtypes and values are those of a `SyncVectorEnv` of single
+      envs in every autoreset mode. Dynamics, observations and rewards are unchanged.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}

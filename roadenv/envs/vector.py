@@ -2,7 +2,9 @@
 
 ``gym.make_vec("RoadRide-v0", num_envs=N, vectorization_mode="vector_entry_point")``
 returns this class. Autoreset follows any of Gymnasium's three modes (``NEXT_STEP`` by default,
-``SAME_STEP``, ``DISABLED``). Infos are a dict of arrays with a leading env axis.
+``SAME_STEP``, ``DISABLED``). Infos are a dict of arrays with a leading env axis and
+Gymnasium's ``_key`` masks, the same keys, dtypes and values as a ``SyncVectorEnv`` of
+single envs gives (:func:`roadenv.envs._common.info_arrays`).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ class RoadRideVectorEnv(VectorEnv):
     - ``SAME_STEP``: an env that ends is reset within the same step; the returned
       observation is the new episode's first, the last one is in
       ``info["final_obs"]`` (an object array, None for envs that did not end) and its
-      info in ``info["final_info"]``;
+      info in ``info["final_info"]`` (zero, and masked out, for envs that did not end);
     - ``DISABLED``: no autoreset; reset ended envs with
       ``reset(options={"reset_mask": mask})`` before stepping them again.
 
@@ -102,7 +104,7 @@ class RoadRideVectorEnv(VectorEnv):
                     self.core.rngs[i], _ = seeding.np_random(int(s))
         self.core.reset(np.flatnonzero(mask))
         self._ended[mask] = False
-        return self.core.obs.copy(), _common.info_arrays(self.core)
+        return self.core.obs.copy(), _common.info_arrays(self.core, mask=mask)
 
     def _reset_mask(self, mask: Any) -> np.ndarray:
         if mask is None:
@@ -146,7 +148,7 @@ class RoadRideVectorEnv(VectorEnv):
             final_obs = np.full(self.num_envs, None, dtype=object)
             for i in idx:
                 final_obs[i] = core.obs[i].copy()
-            final_info = _common.info_arrays(core)
+            final_info = _common.info_arrays(core, mask=done)
             core.reset(idx)
             info = _common.info_arrays(core)
             info["final_obs"], info["_final_obs"] = final_obs, done.copy()

@@ -49,6 +49,9 @@ def test_parallel_kernel_vector_env_equals_single_envs() -> None:
         obs, info = env.reset(seed=seed + i)
         assert _same(obs_v[i], obs), i
         for key, values in info_v.items():
+            if key.startswith("_"):  # Gymnasium's mask: every env reports every key
+                assert values[i], (key, i)
+                continue
             assert _same(values[i], np.asarray(info[key], dtype=values.dtype)), (key, i)
 
     need_reset = np.zeros(N_ENVS, dtype=bool)
@@ -67,6 +70,9 @@ def test_parallel_kernel_vector_env_equals_single_envs() -> None:
             assert _same(rew_v[i], np.float64(rew)), (t, i)
             assert bool(term_v[i]) is term and bool(trunc_v[i]) is trunc, (t, i)
             for key, values in info_v.items():
+                if key.startswith("_"):
+                    assert values[i], (key, t, i)
+                    continue
                 assert _same(values[i], np.asarray(info[key], dtype=values.dtype)), (key, t, i)
         n_terminated += int(term_v.sum())
         n_truncated += int(trunc_v.sum())
