@@ -93,8 +93,9 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `tire_force` (4), `deflection` (4), `bump_force` (4), `damper_energy` (J this
     step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`,
     `road_class_index` (the episode's ISO 8608 class, 0 = A ... 7 = H), and the
-    flags `liftoff` and `overtravel`. Every value is a number: a float, an int, a
-    bool or a float64 array of four (FL, FR, RL, RR), so the vector env (which adds
+    flags `liftoff` and `overtravel`. Every value is a number with a numpy dtype: a
+    `numpy.float64`, a `numpy.int64` (the class index), a 0-d bool array (the flags)
+    or a float64 array of four (FL, FR, RL, RR), so the vector env (which adds
     Gymnasium's `_key` masks), a `SyncVectorEnv` of single envs and TensorDict-based
     libraries (TorchRL) all see the same keys and types.
 
