@@ -9,6 +9,7 @@
     venv = gym.make_vec("RoadRide-v0", num_envs=1024,
                         vectorization_mode="vector_entry_point")  # native batched env
     sb3_env = roadenv.make_sb3_vec_env(16, seed=0)     # native SB3 VecEnv
+    mo_env = gym.make("MORoadRide-v0")                 # vector reward (MO-Gymnasium)
 
 Layers, each a subpackage:
 
@@ -30,12 +31,21 @@ from gymnasium.envs.registration import register, registry
 __version__ = "0.1.0"
 
 ENV_ID = "RoadRide-v0"
+#: The same env with a vector reward (MO-Gymnasium's conventions; see roadenv.envs.mo_env).
+MO_ENV_ID = "MORoadRide-v0"
 
 if ENV_ID not in registry:
     register(
         id=ENV_ID,
         entry_point="roadenv.envs.ride_env:RoadRideEnv",
         vector_entry_point="roadenv.envs.vector:RoadRideVectorEnv",
+    )
+if MO_ENV_ID not in registry:
+    # Gymnasium's env checker expects a scalar reward; mo_gymnasium.make disables it too.
+    register(
+        id=MO_ENV_ID,
+        entry_point="roadenv.envs.mo_env:MORoadRideEnv",
+        disable_env_checker=True,
     )
 
 

@@ -148,12 +148,16 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.config = make_config(config, **options)
         self.render_mode = render_mode
-        self.core = RideCore(self.config, 1)
+        self.core = RideCore(self._core_config(), 1)
         self.action_space = _common.action_space()
         self.observation_space = _common.observation_space(self.core)
         self.observation_names = _common.observation_names(self.core)
         self._renderer: Any = None
         self._ended = False
+
+    def _core_config(self) -> RideConfig:
+        """The configuration of the batched core (the env's own; MORoadRide-v0 overrides it)."""
+        return self.config
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
