@@ -1,14 +1,22 @@
 """Trained Stable-Baselines3 policies as agents: ``load_policy(run_dir_or_model_zip)``.
 
-A run directory (as ``train.py`` writes it) holds:
+Two layouts are recognised. A run directory (as ``train.py`` writes it) holds:
 
 - ``model.zip``: the SB3 model (PPO or SAC);
 - ``vecnormalize.pkl``: SB3 ``VecNormalize`` statistics, required when the run's config
   says it trained on normalised observations; observations are normalised with its
   ``obs_rms``, ``epsilon`` and ``clip_obs`` (no venv needed);
 - ``config.json``: at least ``{"algo": "ppo" | "sac", "env_kwargs": {...}}``
-  (:func:`roadenv.rundir.read_run_config`). The env kwargs give the observation layout
-  the policy was trained on; the policy is bound to it and refuses any other.
+  (:func:`roadenv.rundir.read_run_config`).
+
+An RL Baselines3 Zoo run folder (``python -m rl_zoo3.train ... -f LOG``) is
+``LOG/ALGO/ENV_N`` with the model ``ENV.zip`` and the folder ``ENV/`` of
+``config.yml``, ``args.yml`` and ``vecnormalize.pkl`` (:func:`roadenv.rundir.find_zoo_run`);
+PPO, SAC and TQC (sb3-contrib) load. Give the run folder, its ``ENV/`` folder or any
+model zip in it (``best_model.zip``, a checkpoint).
+
+Either way the env kwargs the run trained with give the observation layout; the
+policy is bound to it and refuses any other.
 """
 
 from __future__ import annotations
@@ -27,6 +35,7 @@ from roadenv.rundir import (
     MODEL_ZIP,
     VECNORMALIZE,
     RunDirError,
+    find_zoo_run,
     normalises_observations,
     read_run_config,
 )
@@ -125,11 +134,15 @@ class SB3Policy:
 
 
 def resolve_run(path: str | Path) -> tuple[Path, Path]:
-    """(run directory, model.zip) of a run directory or a model zip inside one.
+    """(run directory, model zip) of a run directory, an rl-zoo3 run folder, or a model
+    zip inside either.
 
     Raises FileNotFoundError naming the path if there is no model.
     """
     p = Path(path)
+    zoo = find_zoo_run(p) if p.exists() else None
+    if zoo is not None:
+        return zoo.run_dir, zoo.model
     if p.is_dir():
         model = p / MODEL_ZIP
         if not model.is_file():
@@ -142,48 +155,72 @@ def resolve_run(path: str | Path) -> tuple[Path, Path]:
     raise FileNotFoundError(f"model path {str(p)!r} does not exist")
 
 
+def _run_files(path: str | Path) -> tuple[Path, Path, Path, dict[str, Any]]:
+    """(run directory, model zip, vecnormalize.pkl path, config document) of ``path``."""
+    p = Path(path)
+    zoo = find_zoo_run(p) if p.exists() else None
+    if zoo is not None:
+        return zoo.run_dir, zoo.model, zoo.vecnormalize, zoo.document()
+    run_dir, model = resolve_run(p)
+    return run_dir, model, run_dir / VECNORMALIZE, read_run_config(run_dir)
+
+
 def check_policy_path(path: str | Path) -> dict[str, Any]:
     """Fail early (FileNotFoundError / ValueError naming the path) without loading torch.
 
     Checks the model and config exist, the config is valid, its env options are
     RoadRide-v0's, the zip is readable and the normalisation statistics are there
-    when the run trained on normalised observations. Returns the config document.
+    when the run trained on normalised observations. Returns the config document
+    (for an rl-zoo3 run, :meth:`roadenv.rundir.ZooRun.document`).
     """
-    run_dir, model = resolve_run(path)
-    cfg = read_run_config(run_dir)
+    run_dir, model, vn_path, cfg = _run_files(path)
+    where = run_dir / "config.json" if cfg.get("source") != "rl-zoo3" else vn_path.parent
     try:
         make_config(**cfg["env_kwargs"])
     except (TypeError, ValueError) as exc:
-        raise RunDirError(f"{run_dir / 'config.json'}: env_kwargs: {exc}") from exc
+        raise RunDirError(f"{where}: env_kwargs: {exc}") from exc
     if not zipfile.is_zipfile(model):
         raise ValueError(f"{str(model)!r} is not a valid SB3 model zip (corrupted?)")
-    if normalises_observations(cfg) and not (run_dir / VECNORMALIZE).is_file():
+    if normalises_observations(cfg) and not vn_path.is_file():
         raise RunDirError(
-            f"{run_dir}: the run trained on normalised observations "
-            f"(hyperparameters.normalize.norm_obs in config.json) but {VECNORMALIZE} is "
-            "missing; without it the policy would see raw observations"
+            f"{vn_path.parent}: the run trained on normalised observations "
+            f"(hyperparameters' normalize) but {VECNORMALIZE} is missing; without it the "
+            "policy would see raw observations"
         )
     return cfg
 
 
+def _algo_class(algo: str) -> Any:
+    """The SB3 class of ``algo`` (TQC from sb3-contrib, the ``zoo`` extra)."""
+    if algo == "tqc":
+        try:
+            from sb3_contrib import TQC
+        except ImportError as exc:
+            raise ValueError(
+                "loading a TQC policy needs sb3-contrib: pip install 'roadenv[zoo]'"
+            ) from exc
+        return TQC
+    from stable_baselines3 import PPO, SAC
+
+    return {"ppo": PPO, "sac": SAC}[algo]
+
+
 def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") -> SB3Policy:
-    """Load a trained policy from a run directory or a ``model.zip`` inside one.
+    """Load a trained policy from a run directory, an rl-zoo3 run folder, or a model zip.
 
     Args:
-        path: run directory, or its ``model.zip``.
+        path: run directory (``train.py``) or rl-zoo3 run folder, or a model zip in one.
         name: display name (default: the run directory's name).
         device: torch device for the policy (``cpu``).
 
     Raises:
-        FileNotFoundError: no such path, no model.zip or no config.json.
-        ValueError: malformed config.json, corrupted model zip or vecnormalize.pkl, or
+        FileNotFoundError: no such path, no model or no config.
+        ValueError: malformed config, corrupted model zip or vecnormalize.pkl, or
             a missing vecnormalize.pkl for a run that normalised its observations.
     """
     cfg = check_policy_path(path)
-    run_dir, model_path = resolve_run(path)
-    from stable_baselines3 import PPO, SAC
-
-    cls = {"ppo": PPO, "sac": SAC}[cfg["algo"]]
+    run_dir, model_path, vn_path, _ = _run_files(path)
+    cls = _algo_class(cfg["algo"])
     try:
         model = cls.load(str(model_path), device=device)
     except Exception as exc:  # SB3 raises a variety of errors on a bad zip
@@ -195,11 +232,10 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
     trained = getattr(getattr(model, "observation_space", None), "shape", None)
     if trained is not None and tuple(trained) != (len(layout),):
         raise RunDirError(
-            f"{model_path}: the model observes shape {tuple(trained)}, but the env options in "
-            f"config.json give {len(layout)} channels"
+            f"{model_path}: the model observes shape {tuple(trained)}, but the env options "
+            f"the run trained with give {len(layout)} channels"
         )
     vecnormalize = None
-    vn_path = run_dir / VECNORMALIZE
     if vn_path.is_file():
         try:
             with open(vn_path, "rb") as fh:

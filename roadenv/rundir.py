@@ -2,12 +2,14 @@
 
 ``train.py`` writes a run directory; ``agents.load_policy`` and ``train.py --resume``
 read it. Both go through :func:`read_run_config`, so a malformed file gets the same
-error wherever it is read.
+error wherever it is read. An RL Baselines3 Zoo run folder (``python -m rl_zoo3.train``)
+is read by :func:`find_zoo_run`.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -53,3 +55,194 @@ def normalises_observations(doc: dict[str, Any]) -> bool:
     """Whether the run trained on VecNormalize-d observations (``hyperparameters.normalize``)."""
     norm = (doc.get("hyperparameters") or {}).get("normalize") or {}
     return bool(norm.get("norm_obs", False)) if isinstance(norm, dict) else False
+
+
+# --- RL Baselines3 Zoo runs ------------------------------------------------------------
+#: The algorithms of an rl-zoo3 run that ``agents.load_policy`` loads (TQC from sb3-contrib).
+ZOO_ALGOS: tuple[str, ...] = ("ppo", "sac", "tqc")
+#: The env ids an rl-zoo3 run of this project may name.
+ZOO_ENV_IDS: tuple[str, ...] = ("RoadRide-v0",)
+#: rl-zoo3 hyperparameters that change what the policy observes; a run that used one
+#: cannot be evaluated on the bare env.
+ZOO_OBSERVATION_WRAPPERS: tuple[str, ...] = ("env_wrapper", "frame_stack", "vec_env_wrapper")
+ZOO_CONFIG = "config.yml"
+ZOO_ARGS = "args.yml"
+
+
+@dataclass(frozen=True)
+class ZooRun:
+    """An RL Baselines3 Zoo run folder, as ``python -m rl_zoo3.train`` writes it::
+
+        LOG/ALGO/ENV_N/ENV.zip              the final model (or another zip given)
+        LOG/ALGO/ENV_N/ENV/config.yml       the hyperparameters (env_kwargs, normalize)
+        LOG/ALGO/ENV_N/ENV/args.yml         the command-line arguments (algo, env)
+        LOG/ALGO/ENV_N/ENV/vecnormalize.pkl VecNormalize statistics (with normalize)
+
+    Attributes:
+        run_dir: ``LOG/ALGO/ENV_N``; params_dir: ``run_dir/ENV``; model: the zip.
+        env_id, algo: from ``args.yml``.
+        env_kwargs: the RoadRide-v0 options it trained with (the command line's
+            ``--env-kwargs`` if given, else ``config.yml``'s, as rl-zoo3 applies them).
+        normalize: the VecNormalize options, or None without normalisation.
+    """
+
+    run_dir: Path
+    params_dir: Path
+    model: Path
+    env_id: str
+    algo: str
+    env_kwargs: dict[str, Any]
+    normalize: dict[str, Any] | None
+
+    @property
+    def vecnormalize(self) -> Path:
+        return self.params_dir / VECNORMALIZE
+
+    @property
+    def normalises_observations(self) -> bool:
+        """VecNormalize normalises observations unless ``norm_obs=False`` is given."""
+        return self.normalize is not None and bool(self.normalize.get("norm_obs", True))
+
+    def document(self) -> dict[str, Any]:
+        """The run as a config document like :func:`read_run_config`'s."""
+        return {
+            "source": "rl-zoo3",
+            "algo": self.algo,
+            "env_id": self.env_id,
+            "env_kwargs": dict(self.env_kwargs),
+            "hyperparameters": {
+                "normalize": dict(self.normalize or {}, norm_obs=self.normalises_observations)
+            },
+        }
+
+
+def _zoo_params_dir(run_dir: Path) -> Path | None:
+    """The one ``ENV`` folder of ``run_dir`` holding config.yml and args.yml, if any."""
+    found = [
+        c
+        for c in sorted(run_dir.iterdir())
+        if c.is_dir() and (c / ZOO_CONFIG).is_file() and (c / ZOO_ARGS).is_file()
+    ]
+    if len(found) > 1:
+        raise RunDirError(
+            f"{run_dir}: more than one rl-zoo3 params folder ({', '.join(c.name for c in found)})"
+        )
+    return found[0] if found else None
+
+
+def find_zoo_run(path: str | Path) -> ZooRun | None:
+    """The rl-zoo3 run at ``path`` (its run folder, its params folder or a model zip in it),
+    or None if ``path`` is not laid out as one (e.g. a ``train.py`` run directory).
+
+    Raises:
+        RunDirError: the folder is an rl-zoo3 run but its files are missing or malformed
+            (naming the file and the field).
+    """
+    p = Path(path)
+    if p.is_dir() and (p / ZOO_CONFIG).is_file() and (p / ZOO_ARGS).is_file():
+        params, run_dir, model = p, p.parent, None
+    elif p.is_dir():
+        run_dir, model = p, None
+        found = _zoo_params_dir(p)
+        if found is None:
+            return None
+        params = found
+    elif p.is_file() and p.suffix.lower() == ".zip":
+        run_dir, model = p.parent, p
+        found = _zoo_params_dir(p.parent)
+        if found is None:
+            return None
+        params = found
+    else:
+        return None
+    args = _read_zoo_yaml(params / ZOO_ARGS)
+    config = _read_zoo_yaml(params / ZOO_CONFIG)
+    env_id, algo = args.get("env"), args.get("algo")
+    if env_id not in ZOO_ENV_IDS:
+        raise RunDirError(
+            f"{params / ZOO_ARGS}: env must be one of {', '.join(ZOO_ENV_IDS)}, got {env_id!r}"
+        )
+    if not isinstance(algo, str) or algo.lower() not in ZOO_ALGOS:
+        raise RunDirError(
+            f"{params / ZOO_ARGS}: algo must be one of {', '.join(ZOO_ALGOS)}, got {algo!r}"
+        )
+    wrappers = [k for k in ZOO_OBSERVATION_WRAPPERS if config.get(k)]
+    if wrappers:
+        raise RunDirError(
+            f"{params / ZOO_CONFIG}: the run wrapped its env ({', '.join(wrappers)}), so the "
+            "policy saw another observation than RoadRide-v0's; it cannot be evaluated on the env"
+        )
+    env_kwargs = args.get("env_kwargs") or config.get("env_kwargs") or {}
+    if not isinstance(env_kwargs, dict):
+        raise RunDirError(f"{params}: env_kwargs must be a mapping of RoadRide-v0 options")
+    if model is None:
+        model = run_dir / f"{env_id}.zip"
+    if not model.is_file():
+        raise FileNotFoundError(f"no model {model.name} in the rl-zoo3 run folder {str(run_dir)!r}")
+    return ZooRun(
+        run_dir=run_dir,
+        params_dir=params,
+        model=model,
+        env_id=str(env_id),
+        algo=algo.lower(),
+        env_kwargs=dict(env_kwargs),
+        normalize=_zoo_normalize(params / ZOO_CONFIG, config.get("normalize", False)),
+    )
+
+
+def _read_zoo_yaml(path: Path) -> dict[str, Any]:
+    """A YAML file rl-zoo3 wrote (an OrderedDict dumped by PyYAML), read without running code."""
+    try:
+        import yaml
+    except ImportError as exc:  # pragma: no cover - PyYAML comes with the zoo extra
+        raise RunDirError(f"reading {path} needs PyYAML: pip install 'roadenv[zoo]'") from exc
+
+    class _Loader(yaml.SafeLoader):
+        pass
+
+    def _ordered(loader: yaml.SafeLoader, node: yaml.Node) -> dict[str, Any]:
+        (pairs,) = loader.construct_sequence(node, deep=True)
+        return {str(k): v for k, v in pairs}
+
+    _Loader.add_constructor(
+        "tag:yaml.org,2002:python/object/apply:collections.OrderedDict", _ordered
+    )
+    try:
+        doc = yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 - a SafeLoader
+    except (yaml.YAMLError, ValueError, TypeError) as exc:
+        raise RunDirError(f"{path} is not an rl-zoo3 YAML file: {exc}") from exc
+    if not isinstance(doc, dict):
+        raise RunDirError(f"{path} must hold a mapping")
+    return doc
+
+
+def _zoo_normalize(path: Path, value: Any) -> dict[str, Any] | None:
+    """rl-zoo3's ``normalize`` hyperparameter (a bool, a mapping, or a string holding a
+    dict literal or ``dict(key=value, ...)``) as VecNormalize options, or None."""
+    if value is False or value is None:
+        return None
+    if value is True:
+        return {}
+    if isinstance(value, dict):
+        return dict(value)
+    if isinstance(value, str):
+        import ast
+
+        try:
+            tree = ast.parse(value, mode="eval").body
+            if (
+                isinstance(tree, ast.Call)
+                and isinstance(tree.func, ast.Name)
+                and tree.func.id == "dict"
+                and not tree.args
+            ):
+                out = {kw.arg: ast.literal_eval(kw.value) for kw in tree.keywords}
+            else:
+                out = ast.literal_eval(tree)
+        except (SyntaxError, ValueError) as exc:
+            raise RunDirError(
+                f"{path}: normalize must be a bool or a dict of literals, got {value!r}"
+            ) from exc
+        if isinstance(out, dict):
+            return out
+    raise RunDirError(f"{path}: normalize must be a bool or a dict of literals, got {value!r}")
