@@ -124,7 +124,9 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `episode_seconds=10`, `control_hz=100`, `substeps=2` (RK4 physics at 200 Hz),
     `reward=RewardWeights(...)` or a dict of its fields,
     `vehicle=VehicleParams(...)` or a dict. `render_mode="rgb_array"` draws a side
-    and a rear view of the car over the road with the four coefficients.
+    and a rear view of the car over the road with the four coefficients, one frame
+    per control step: `metadata["render_fps"]` is `control_hz` (100 by default), so
+    a video recorded with `RecordVideo` plays in real time.
 
     ## Version History
 
@@ -136,7 +138,7 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
       envs in every autoreset mode. Dynamics, observations and rewards are unchanged.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
 
     def __init__(
         self,
@@ -148,6 +150,8 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.config = make_config(config, **options)
         self.render_mode = render_mode
+        # One frame per control step: a recorded video plays in real time.
+        self.metadata = {**type(self).metadata, "render_fps": self.config.control_hz}
         self.core = RideCore(self._core_config(), 1)
         self.action_space = _common.action_space()
         self.observation_space = _common.observation_space(self.core)

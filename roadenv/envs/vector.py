@@ -43,7 +43,7 @@ class RoadRideVectorEnv(VectorEnv):
 
     metadata = {
         "render_modes": ["rgb_array"],
-        "render_fps": 25,
+        "render_fps": 100,
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
 
@@ -67,7 +67,11 @@ class RoadRideVectorEnv(VectorEnv):
         self.config = make_config(config, **options)
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
-        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset_mode}
+        self.metadata = {
+            **type(self).metadata,
+            "autoreset_mode": self.autoreset_mode,
+            "render_fps": self.config.control_hz,
+        }
         self.core = RideCore(self.config, self.num_envs)
         self.single_action_space = _common.action_space()
         self.single_observation_space = _common.observation_space(self.core)
