@@ -14,10 +14,14 @@ code (a "parallel" kernel that runs serially, or the reverse). Each variant here
 copy of the function with its own qualname (``<name>_serial``, ``<name>_parallel``),
 hence its own cache files; ``tests/test_numba.py`` checks this in fresh
 processes.
+
+The first run compiles the kernels for about a minute; :func:`announce_compilation`
+says so on stderr when the on-disk cache is cold (:func:`cache_is_warm`).
 """
 
 from __future__ import annotations
 
+import sys
 import types
 from collections.abc import Callable
 from typing import Any
@@ -50,3 +54,48 @@ def serial_and_parallel(py_func: Callable[..., Any]) -> tuple[Any, Any]:
     serial = nb.njit(cache=True)(_renamed(py_func, "_serial"))
     parallel = nb.njit(cache=True, parallel=True)(_renamed(py_func, "_parallel"))
     return serial, parallel
+
+
+#: Said once per process on stderr when a kernel about to run has no compiled code in
+#: numba's on-disk cache.
+COMPILE_MESSAGE = (
+    "roadenv: compiling the physics kernels, first run only (about a minute on 2 cores; "
+    "cached on disk for later runs)"
+)
+_announced = False
+
+
+def cache_is_warm(dispatcher: Any) -> bool:
+    """Whether numba's on-disk cache holds code of ``dispatcher`` that this process can load.
+
+    Reads the function's cache index as numba does (:class:`numba.core.caching.Cache`):
+    the index must exist, be of this numba version and match the source file's stamp
+    (its modification time and size), and hold an entry for this machine's code
+    generator and the function's current bytecode (and closure). A dispatcher that
+    has already compiled or loaded code in this process counts as warm. False when
+    the dispatcher has no on-disk cache.
+    """
+    if getattr(dispatcher, "signatures", None):
+        return True
+    cache = getattr(dispatcher, "_cache", None)
+    index = getattr(cache, "_cache_file", None)
+    if index is None or not hasattr(cache, "_index_key"):
+        return False
+    try:
+        overloads = index._load_index()
+        codegen = dispatcher.targetctx.codegen()
+        want = cache._index_key(None, codegen)[1:]
+    except Exception:  # an unreadable index: numba will recompile
+        return False
+    return any(tuple(key[1:]) == tuple(want) for key in overloads)
+
+
+def announce_compilation(*dispatchers: Any) -> bool:
+    """Say :data:`COMPILE_MESSAGE` on stderr, once per process, if any of ``dispatchers``
+    will compile (:func:`cache_is_warm` is False). Returns whether it was said now."""
+    global _announced
+    if _announced or all(cache_is_warm(d) for d in dispatchers):
+        return False
+    _announced = True
+    print(COMPILE_MESSAGE, file=sys.stderr, flush=True)
+    return True

@@ -26,7 +26,7 @@ from collections.abc import Sequence
 import numba as nb
 import numpy as np
 
-from roadenv._numba import serial_and_parallel
+from roadenv._numba import announce_compilation, serial_and_parallel
 from roadenv.comfort.iso2631 import weighting_sos
 from roadenv.comfort.streaming import sos_filter_sample
 from roadenv.envs.config import RideConfig
@@ -395,6 +395,8 @@ class RideCore:
         self.flags = np.zeros((b, N_FLAGS), dtype=np.bool_)
         self._action = np.zeros((b, 4))
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in range(b)]
+        # Kernels not yet checked against numba's on-disk cache (announce_compilation).
+        self._unchecked = {"reset", "step"}
 
     # ----------------------------------------------------------------------------------
     def _constants(self) -> np.ndarray:
@@ -464,6 +466,9 @@ class RideCore:
         self.flags[idx] = False
         self.terms[idx] = 0.0
         self.state[idx] = 0.0
+        if "reset" in self._unchecked:
+            announce_compilation(_reset_observe)
+            self._unchecked.discard("reset")
         _reset_observe(
             idx, self.state, self.c_act, self.pos, self.wk, self.params, self._opts, self._k,
             self.road, self._static_gain, self.out, self.obs, self.noise, self._scale,
@@ -486,6 +491,9 @@ class RideCore:
             raise ValueError("action must be finite: NaN or infinite damper command given")
         self._action[:] = a
         fn = _step_parallel if self.batch_size >= vc.PARALLEL_MIN_BATCH else _step_serial
+        if "step" in self._unchecked:
+            announce_compilation(fn)
+            self._unchecked.discard("step")
         fn(
             self.state, self.c_act, self.pos, self.wk, self.counters, self.params, self._opts,
             self._k, self._sos, self.road, self._action, self.out, self.obs, self.terms,

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from roadenv._numba import announce_compilation
 from roadenv._validation import check_finite_array, check_nonnegative, check_positive
 from roadenv.comfort import vdv_of_weighted, weighted_acceleration
 from roadenv.road.profile import FourWheelProfile, TimeSeries, check_wheel_inputs
@@ -227,6 +228,7 @@ def simulate(
     out = np.empty((n, core.N_OUT))
     states = np.empty((n, core.N_STATE))
     prow, orow = core.param_row(p), core.pack_options(opt)
+    announce_compilation(core.simulate_series)
     core.simulate_series(x, c_act, prow, orow, c_cmd, road, tf, out, states)
     energy = np.concatenate([[0.0], np.cumsum(out[1:, core.OUT_DAMPER_ENERGY])])
     if factor > 1:
