@@ -72,10 +72,11 @@ class RoadFigureCase:
         )
 
 
-def _iso_line(ax, case: RoadFigureCase, f: np.ndarray) -> None:
+def _iso_line(ax, case: RoadFigureCase, f: np.ndarray, **style: object) -> None:
     g = case.spectrum.temporal_psd(f, case.speed)
     ok = g > 0
-    ax.loglog(f[ok], g[ok], "k-", lw=2.0, label=f"ISO 8608 class {case.road_class}")
+    kw: dict[str, object] = {"color": "k", "lw": 2.0, **style}
+    ax.loglog(f[ok], g[ok], "-", label=f"ISO 8608 class {case.road_class}", **kw)
 
 
 def _psd_axes(ax, case: RoadFigureCase) -> tuple[float, float]:
@@ -194,27 +195,76 @@ def fig_deficit(uncomp: FourWheelProfile, comp: FourWheelProfile, window: float 
     return fig
 
 
+#: Styles of the four wheels in the compensation figure: where the estimates coincide
+#: (RL is FL one wheelbase later, the same spectrum) each stays visible by its marker.
+COMPENSATION_STYLES = {
+    "FL": {"ls": "-", "marker": "o"},
+    "FR": {"ls": "--", "marker": "s"},
+    "RL": {"ls": ":", "marker": "^"},
+    "RR": {"ls": "-.", "marker": "v"},
+}
+#: Log-spaced bands per decade over which the compensation figure averages the estimates.
+BANDS_PER_DECADE = 10
+
+
+def _log_bands(
+    f: np.ndarray, p: np.ndarray, f_lo: float, f_hi: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mean of ``p`` over log-spaced bands of ``f`` in [f_lo, f_hi]; (band centres, means)."""
+    n = int(np.ceil(BANDS_PER_DECADE * np.log10(f_hi / f_lo)))
+    edges = np.geomspace(f_lo, f_hi, n + 1)
+    idx = np.digitize(f, edges) - 1
+    keep = [k for k in range(n) if np.any(idx == k)]
+    centres = np.sqrt(edges[:-1] * edges[1:])[keep]
+    return centres, np.array([p[idx == k].mean() for k in keep])
+
+
 def fig_psd_compensation(
     case: RoadFigureCase, uncomp: FourWheelProfile, comp: FourWheelProfile
 ) -> Figure:
-    """Key figure: the four PSDs without (Fig. 8) and with (Fig. 11) compensation."""
-    fig = Figure(figsize=(11, 4.6), layout="constrained")
-    axes = fig.subplots(1, 2, sharey=True)
-    for ax, prof, title in (
-        (axes[0], uncomp, "without compensation (eq. 16)"),
-        (axes[1], comp, "with compensation (eq. 20)"),
+    """Key figure: the four PSDs without (Fig. 8) and with (Fig. 11) compensation.
+
+    Top: the Welch estimates of the four tracks, averaged over log-spaced bands
+    (:data:`BANDS_PER_DECADE`), each in its own colour, line style and marker, drawn
+    over a thin ISO line; a second axis gives the wavenumber n = f / V [cycles/m]
+    (eq. 2). Bottom: each estimate against the ISO line [dB], where the four can be
+    told apart within a fraction of a decibel.
+    """
+    fig = Figure(figsize=(11, 7.0), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True, height_ratios=[2.2, 1])
+    v = case.speed
+    spec = case.spectrum
+    f_lo, f_hi = spec.n_min * v, spec.n_max * v
+    for col, (prof, title) in enumerate(
+        ((uncomp, "without compensation (eq. 16)"), (comp, "with compensation (eq. 20)"))
     ):
-        for w in WHEELS:
+        ax, ax_db = axes[0, col], axes[1, col]
+        for k, w in enumerate(WHEELS):
             f, p = temporal_psd_welch(prof.wheel(w), prof.fs, nperseg=case.nperseg)
-            band = _band(f, case)
-            ls = "-" if w in ("FL", "FR") else "--"
-            ax.loglog(f[band], p[band], ls, color=COLOURS[w], lw=0.9, label=w)
-        _iso_line(ax, case, f[band])
+            fc, pc = _log_bands(f, p, f_lo, f_hi)
+            iso = spec.temporal_psd(fc, v)
+            style = {
+                "color": COLOURS[w], "lw": 1.2, "ms": 4, "mfc": "none", "zorder": 3,
+                "markevery": (k, 4), **COMPENSATION_STYLES[w],
+            }  # fmt: skip
+            ax.loglog(fc, pc, label=w, **style)
+            ax_db.semilogx(fc, 10 * np.log10(pc / iso), label=w, **style)
+        _iso_line(ax, case, np.geomspace(f_lo, f_hi, 200), color="0.45", lw=0.8, zorder=2)
+        ax_db.axhline(0.0, color="0.45", lw=0.8, zorder=2, label="ISO 8608")
         _psd_axes(ax, case)
+        ax.set_xlabel("")
+        top = ax.secondary_xaxis("top", functions=(lambda f: f / v, lambda n: n * v))
+        top.set_xlabel("wavenumber n [cycles/m]")
         ax.set_title(title)
         ax.legend(loc="lower left", fontsize=8)
+        ax_db.set_xlabel("temporal frequency f [Hz]")
+        ax_db.set_ylabel("estimate / ISO [dB]")
+        ax_db.grid(True, which="both", alpha=0.3)
+    axes[1, 1].set_ylim(-3, 3)
+    axes[0, 1].sharey(axes[0, 0])
     fig.suptitle(
-        f"Four wheel PSDs, class {case.road_class}, {case.speed_kmh:g} km/h, Ammon coherence"
+        f"Four wheel PSDs, class {case.road_class}, {case.speed_kmh:g} km/h, Ammon coherence "
+        f"(Welch estimates averaged over {BANDS_PER_DECADE} bands per decade)"
     )
     return fig
 
