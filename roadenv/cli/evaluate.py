@@ -12,8 +12,10 @@ Conditions: ``--conditions CLASS:KMH,...`` or repeated ``--road-class``/``--spee
 (paired in order; a single value of one pairs with every value of the other); default
 the paper's C at 70 km/h. Every name, model path and option is checked before any
 episode runs: a bad one is a one-line error (exit 2) and nothing is written.
-Writes OUT/results.md, results.csv, results.json, episodes.csv and two figures,
-each atomically, and prints the markdown tables.
+Writes OUT/results.md, results.csv, results.json, episodes.csv and three figures,
+each atomically, and prints the markdown tables; ``--objectives`` adds each agent's
+MORoadRide-v0 objectives (objectives.md, objectives.csv) and every agent on the
+comfort / tyre-load objective plane (objectives_comfort_vs_tyre.png).
 """
 
 from __future__ import annotations
@@ -69,6 +71,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="episode length [s] (env default 10)",
     )
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument(
+        "--objectives",
+        action="store_true",
+        help="also write each agent's MORoadRide-v0 objectives (objectives.md, objectives.csv) "
+        "and the figure of every agent on the comfort / tyre-load objective plane",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -168,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
         env_options=env_options,
         progress=not args.no_progress,
     )
-    written = save(result, out, plots=not args.no_plots)
+    written = save(result, out, plots=not args.no_plots, objectives=args.objectives)
     print(to_markdown(result))
     print(f"wrote {', '.join(str(p) for p in written)}")
     return 0

@@ -1,5 +1,5 @@
 """Figures of an evaluation: metrics against passive, the body-acceleration PSD, and
-the comfort / tyre-load trade-off.
+the comfort / tyre-load trade-off (against passive, or in MORoadRide-v0's objectives).
 
 Built on ``matplotlib.figure.Figure`` (no pyplot and no backend set: saving a Figure
 renders with Agg); the caller writes them (``roadenv.evaluation.report.save`` does so
@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
 
 from roadenv.evaluation.results import EvaluationResult
 
@@ -118,42 +119,116 @@ def plot_psd(result: EvaluationResult) -> Figure:
     return fig
 
 
-def plot_comfort_vs_tyre(result: EvaluationResult) -> Figure:
+#: Axes of :func:`plot_comfort_vs_tyre`: space -> (x metric, y metric, x label, y label).
+TRADE_OFF_SPACES: dict[str, tuple[str, str, str, str]] = {
+    "relative": (
+        "tire_load_rel_rms",
+        "body_acc_weighted_rms",
+        "RMS dynamic tyre load vs passive [%]",
+        "Wk-weighted RMS body acc vs passive [%]",
+    ),
+    "objectives": (
+        "objective_tyre",
+        "objective_comfort",
+        "tyre-load objective [1/step]: mean (F_dyn / F_static)² / tyre_ref²",
+        "comfort objective [1/step]: mean (a_w / comfort_ref)²",
+    ),
+}
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "h")
+
+
+def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
+    """Indices of the points not dominated in both coordinates (lower is better), by x.
+
+    A point is dominated when another is at least as low in both and lower in one.
+    """
+    idx = [
+        i
+        for i, (x, y) in enumerate(points)
+        if not any(
+            (u <= x and v <= y) and (u < x or v < y) for j, (u, v) in enumerate(points) if j != i
+        )
+    ]
+    return sorted(idx, key=lambda i: points[i])
+
+
+def plot_comfort_vs_tyre(result: EvaluationResult, space: str = "relative") -> Figure:
     """The ride-comfort / road-holding trade-off: one point per agent, one panel per condition.
 
-    x: RMS dynamic tyre load (mean of the four corners, relative to the static load)
-    against passive [%]; y: Wk-weighted RMS body acceleration against passive [%].
-    Lower left is better on both; error bars are the 95 % confidence intervals of the
-    means, relative to the passive mean.
+    Every agent of the result is placed, whatever it is (a classical law, a trained
+    policy, an oracle): colour and marker by its position in ``result.agents``.
+
+    ``space="relative"``: x the RMS dynamic tyre load (mean of the four corners,
+    relative to the static load) against passive [%], y the Wk-weighted RMS body
+    acceleration against passive [%]; error bars are the 95 % confidence intervals of
+    the means, relative to the passive mean.
+
+    ``space="objectives"``: MORoadRide-v0's tyre-load (x) and comfort (y) objectives,
+    the reward's terms before their weights, per step (``objective_*`` metrics), with
+    95 % confidence intervals; the agents on the Pareto front of the two (none better
+    in both) are joined by a line; both axes are logarithmic. Lower left is better on
+    both, in either space.
     """
+    if space not in TRADE_OFF_SPACES:
+        raise ValueError(f"space must be one of {', '.join(TRADE_OFF_SPACES)}, got {space!r}")
+    xm, ym, xlabel, ylabel = TRADE_OFF_SPACES[space]
+    relative = space == "relative"
     n_cond = len(result.conditions)
-    fig = Figure(figsize=(6.0, 4.2 * n_cond))
+    fig = Figure(figsize=(6.4, 4.4 * n_cond))
     axes = fig.subplots(n_cond, 1, squeeze=False)[:, 0]
     cmap = matplotlib.colormaps["tab10"]
-    xm, ym = "tire_load_rel_rms", "body_acc_weighted_rms"
     for ax, cond in zip(axes, result.conditions, strict=True):
         ref = cond.stats[result.reference]
-        for agent in result.agents:
+        placed: list[tuple[float, float]] = []
+        names: list[str] = []
+        for k, agent in enumerate(result.agents):
             sx, sy = cond.stats[agent][xm], cond.stats[agent][ym]
-            x, y = sx.vs_passive_pct, sy.vs_passive_pct
+            if relative:
+                x, y = sx.vs_passive_pct, sy.vs_passive_pct
+                scale_x, scale_y = 100.0 / ref[xm].mean, 100.0 / ref[ym].mean
+            else:
+                x, y = sx.mean, sy.mean
+                scale_x = scale_y = 1.0
             if not (np.isfinite(x) and np.isfinite(y)):
                 continue
-            ex = [[100 * (sx.mean - sx.ci95[0]) / ref[xm].mean],
-                  [100 * (sx.ci95[1] - sx.mean) / ref[xm].mean]]  # fmt: skip
-            ey = [[100 * (sy.mean - sy.ci95[0]) / ref[ym].mean],
-                  [100 * (sy.ci95[1] - sy.mean) / ref[ym].mean]]  # fmt: skip
+            ex = [[scale_x * (sx.mean - sx.ci95[0])], [scale_x * (sx.ci95[1] - sx.mean)]]
+            ey = [[scale_y * (sy.mean - sy.ci95[0])], [scale_y * (sy.ci95[1] - sy.mean)]]
             is_ref = agent == result.reference
-            color = "k" if is_ref else cmap(result.agents.index(agent) % 10)
-            ax.errorbar(x, y, xerr=ex, yerr=ey, fmt="o", ms=5, color=color, capsize=2, lw=0.8)
+            color = "k" if is_ref else cmap(k % 10)
+            marker = _MARKERS[(k // 10) % len(_MARKERS)] if not is_ref else "o"
+            ax.errorbar(
+                x, y, xerr=ex, yerr=ey, fmt=marker, ms=5, color=color, capsize=2, lw=0.8,
+                label=agent,
+            )  # fmt: skip
             ax.annotate(agent, (x, y), xytext=(4, 4), textcoords="offset points", fontsize=7)
-        ax.axhline(0.0, color="0.6", lw=0.8)
-        ax.axvline(0.0, color="0.6", lw=0.8)
-        ax.set_xlabel("RMS dynamic tyre load vs passive [%]")
-        ax.set_ylabel("Wk-weighted RMS body acc vs passive [%]")
-        ax.set_title(
-            f"Comfort against road holding, class {cond.road_class}, {cond.speed_kmh:g} km/h",
-            fontsize=9,
-        )
+            placed.append((float(x), float(y)))
+            names.append(agent)
+        if relative:
+            ax.axhline(0.0, color="0.6", lw=0.8)
+            ax.axvline(0.0, color="0.6", lw=0.8)
+        elif placed:
+            # Squared normalised RMS values: a law that doubles an RMS quadruples its
+            # objective, so log axes keep the good agents apart from the bad.
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            for axis in (ax.xaxis, ax.yaxis):
+                axis.set_major_locator(LogLocator(subs=(1.0, 1.5, 2.0, 3.0, 5.0, 7.0)))
+                axis.set_major_formatter(FormatStrFormatter("%g"))
+                axis.set_minor_formatter(NullFormatter())
+            front = pareto_front(placed)
+            ax.plot(
+                [placed[i][0] for i in front],
+                [placed[i][1] for i in front],
+                "-",
+                color="0.5",
+                lw=0.9,
+                zorder=0,
+                label="Pareto front",
+            )
+        ax.set_xlabel(xlabel, fontsize=8 if not relative else None)
+        ax.set_ylabel(ylabel, fontsize=8 if not relative else None)
+        what = "Comfort against road holding" if relative else "MORoadRide-v0 objectives"
+        ax.set_title(f"{what}, class {cond.road_class}, {cond.speed_kmh:g} km/h", fontsize=9)
         ax.grid(alpha=0.3)
     fig.tight_layout()
     return fig

@@ -24,9 +24,14 @@ from pathlib import Path
 from typing import Any
 
 from roadenv._io import atomic_path, atomic_write_text
-from roadenv.evaluation.figures import plot_comfort_vs_tyre, plot_metrics_vs_passive, plot_psd
+from roadenv.evaluation.figures import (
+    pareto_front,
+    plot_comfort_vs_tyre,
+    plot_metrics_vs_passive,
+    plot_psd,
+)
 from roadenv.evaluation.results import EvaluationResult
-from roadenv.evaluation.rollout import METRICS
+from roadenv.evaluation.rollout import METRICS, OBJECTIVE_METRICS
 
 #: Columns of the markdown table: metric -> (header, display scale).
 TABLE_COLUMNS: dict[str, tuple[str, float]] = {
@@ -46,6 +51,8 @@ ALPHA = 0.05
 #: Files :func:`save` writes (figures only with ``plots=True``).
 RESULT_FILES = ("results.md", "results.csv", "results.json", "episodes.csv")
 FIGURE_FILES = ("metrics_vs_passive.png", "body_acc_psd.png", "comfort_vs_tyre.png")
+#: Files ``save(..., objectives=True)`` adds (the figure only with ``plots=True``).
+OBJECTIVE_FILES = ("objectives.md", "objectives.csv", "objectives_comfort_vs_tyre.png")
 
 
 def _f(x: float | None) -> float | None:
@@ -251,8 +258,67 @@ def episodes_csv(result: EvaluationResult) -> str:
     return buf.getvalue()
 
 
-def save(result: EvaluationResult, out_dir: str | Path, plots: bool = True) -> list[Path]:
-    """Write :data:`RESULT_FILES` (and :data:`FIGURE_FILES`) into ``out_dir``, each atomically."""
+def objectives_markdown(result: EvaluationResult) -> str:
+    """Per condition: every agent's MORoadRide-v0 objectives (mean +- 95 % CI half-width,
+    lower is better), and whether it is on the comfort / tyre-load Pareto front."""
+    heads = [m.removeprefix("objective_") for m in OBJECTIVE_METRICS]
+    parts = []
+    for c in result.conditions:
+        pts = [
+            (c.stats[a]["objective_tyre"].mean, c.stats[a]["objective_comfort"].mean)
+            for a in result.agents
+        ]
+        finite = [i for i, (x, y) in enumerate(pts) if math.isfinite(x) and math.isfinite(y)]
+        front = {finite[i] for i in pareto_front([pts[i] for i in finite])}
+        lines = [
+            f"### Objectives, road class {c.road_class}, {c.speed_kmh:g} km/h",
+            "",
+            f"MORoadRide-v0's objectives as costs per step (the reward's terms before their "
+            f"weights; the vector reward is minus these), mean +- 95 % CI over "
+            f"{result.episodes} roads; front: on the comfort / tyre-load Pareto front.",
+            "",
+            "| agent | " + " | ".join(heads) + " | front |",
+            "|---|" + "---:|" * len(heads) + ":---:|",
+        ]
+        for k, name in enumerate(result.agents):
+            cells = []
+            for m in OBJECTIVE_METRICS:
+                st = c.stats[name][m]
+                half = (st.ci95[1] - st.ci95[0]) / 2.0
+                cells.append(_num(st.mean) + (f" +- {_num(half)}" if math.isfinite(half) else ""))
+            lines.append(f"| {name} | " + " | ".join(cells) + f" | {'yes' if k in front else ''} |")
+        parts.append("\n".join(lines) + "\n")
+    return "\n".join(parts)
+
+
+def objectives_csv(result: EvaluationResult) -> str:
+    """One row per condition and agent: each objective's mean and 95 % CI."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    cols = [f"{m}{suffix}" for m in OBJECTIVE_METRICS for suffix in ("", "_ci95_lo", "_ci95_hi")]
+    w.writerow(["road_class", "speed_kmh", "agent", *cols, "episodes"])
+
+    def g(x: float) -> str:
+        return "" if not math.isfinite(x) else repr(float(x))
+
+    for c in result.conditions:
+        for name in result.agents:
+            row = []
+            for m in OBJECTIVE_METRICS:
+                st = c.stats[name][m]
+                row += [g(st.mean), g(st.ci95[0]), g(st.ci95[1])]
+            w.writerow([c.road_class, f"{c.speed_kmh:g}", name, *row, result.episodes])
+    return buf.getvalue()
+
+
+def save(
+    result: EvaluationResult, out_dir: str | Path, plots: bool = True, objectives: bool = False
+) -> list[Path]:
+    """Write :data:`RESULT_FILES` (and :data:`FIGURE_FILES`) into ``out_dir``, each atomically.
+
+    With ``objectives=True`` also :data:`OBJECTIVE_FILES`: the per-objective table and
+    CSV, and every agent on the plane of MORoadRide-v0's comfort and tyre-load
+    objectives (with ``plots``)."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out must be a directory, got the file {str(out)!r}")
@@ -266,9 +332,24 @@ def save(result: EvaluationResult, out_dir: str | Path, plots: bool = True) -> l
     for name, text in texts.items():
         atomic_write_text(out / name, text)
         written.append(out / name)
+    if objectives:
+        for name, text in (
+            ("objectives.md", objectives_markdown(result)),
+            ("objectives.csv", objectives_csv(result)),
+        ):
+            atomic_write_text(out / name, text)
+            written.append(out / name)
     if plots:
-        plotters = (plot_metrics_vs_passive, plot_psd, plot_comfort_vs_tyre)
-        for name, fn in zip(FIGURE_FILES, plotters, strict=True):
+        plotters: list[tuple[str, Any]] = list(
+            zip(
+                FIGURE_FILES, (plot_metrics_vs_passive, plot_psd, plot_comfort_vs_tyre), strict=True
+            )
+        )
+        if objectives:
+            plotters.append(
+                (OBJECTIVE_FILES[2], lambda r: plot_comfort_vs_tyre(r, space="objectives"))
+            )
+        for name, fn in plotters:
             fig = fn(result)
             with atomic_path(out / name) as tmp:
                 fig.savefig(tmp, dpi=120)

@@ -17,6 +17,7 @@ import numpy as np
 
 from roadenv.comfort import vdv_of_weighted
 from roadenv.comfort.metrics import RIDE_METRICS
+from roadenv.envs.mo_env import OBJECTIVES, TERMINAL_SHARE, reward_weight_vector
 from roadenv.vehicle.params import CORNERS
 
 #: Per-episode metrics: name -> (unit, definition). Lower is better for all but
@@ -36,7 +37,17 @@ METRICS: dict[str, tuple[str, str]] = {
     "mean_reward": ("1/step", "mean env reward per step (default weights unless env options change them)"),
     "damper_energy": RIDE_METRICS["damper_energy"],
     "terminated": ("fraction", "1 if the episode ended on a physical failure (lift-off, overtravel), else 0"),
+    **{
+        f"objective_{name}": (
+            "1/step",
+            f"MORoadRide-v0 objective {name}: mean per step of the reward's {name} term before "
+            "its weight (with the terminal penalty's share); minus the vector reward's mean",
+        )
+        for name in OBJECTIVES
+    },
 }  # fmt: skip
+#: The per-objective metrics (MORoadRide-v0's objectives, as costs: lower is better).
+OBJECTIVE_METRICS: tuple[str, ...] = tuple(f"objective_{name}" for name in OBJECTIVES)
 
 #: Metrics where a higher value is better.
 HIGHER_IS_BETTER = frozenset({"mean_reward"})
@@ -117,6 +128,12 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
     s_reward = np.zeros(n)
     s_energy = np.zeros(n)
     in_contact = np.zeros((n, 4), dtype=bool)
+    # The objectives are the reward's terms before their weights: info holds them with
+    # the weights applied (RideCore.terms), so divide the weights out (a zero weight
+    # leaves its objective unmeasured: NaN).
+    weights = reward_weight_vector(cfg.reward)
+    unweight = np.where(weights > 0.0, 1.0 / np.where(weights > 0.0, weights, 1.0), np.nan)
+    s_obj = np.zeros((n, len(OBJECTIVES)))
     acc_rec = np.full((max_steps if record else 0, n), np.nan)
     aw_rec = np.zeros((max_steps, n))  # zero after an episode's end
     state: Any = None
@@ -146,6 +163,10 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
         in_contact = contact
         s_reward += mf * reward
         s_energy += mf * info["damper_energy"]
+        terms = np.stack([info[f"reward_{name}"] for name in OBJECTIVES], axis=1)
+        s_obj += mf[:, None] * (
+            terms * unweight + info["reward_terminal"][:, None] * TERMINAL_SHARE
+        )
         if record:
             acc_rec[t, m] = acc[m]
         steps += m
@@ -177,6 +198,8 @@ def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
     metrics["mean_reward"] = s_reward / k
     metrics["damper_energy"] = s_energy
     metrics["terminated"] = terminated.astype(np.float64)
+    for j, name in enumerate(OBJECTIVE_METRICS):
+        metrics[name] = s_obj[:, j] / k
     assert set(metrics) == set(METRICS)
     return Rollout(
         metrics={name: metrics[name] for name in METRICS},
