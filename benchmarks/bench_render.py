@@ -61,8 +61,11 @@ def main() -> None:
     ap.add_argument("--episode-seconds", type=float, default=10.0)
     ap.add_argument("--out", default=None, help="keep the video in this folder")
     args = ap.parse_args()
-    folder = args.out or tempfile.mkdtemp(prefix="roadenv_video_")
-    r = record(args.episode_seconds, folder)
+    if args.out is not None:
+        r = record(args.episode_seconds, args.out)
+    else:
+        with tempfile.TemporaryDirectory(prefix="roadenv_video_") as tmp:
+            r = record(args.episode_seconds, os.path.join(tmp, "videos"))
     print(
         f"one {args.episode_seconds:g} s episode, {r['frames']} frames at {r['fps']:g} fps: "
         f"{r['total_s']:.1f} s in all ({r['steps_and_drawing_s']:.1f} s stepping and drawing, "
