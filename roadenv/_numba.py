@@ -79,7 +79,7 @@ def cache_is_warm(dispatcher: Any) -> bool:
         return True
     cache = getattr(dispatcher, "_cache", None)
     index = getattr(cache, "_cache_file", None)
-    if index is None or not hasattr(cache, "_index_key"):
+    if cache is None or index is None or not hasattr(cache, "_index_key"):
         return False
     try:
         overloads = index._load_index()

@@ -236,7 +236,7 @@ def _zoo_normalize(path: Path, value: Any) -> dict[str, Any] | None:
                 and tree.func.id == "dict"
                 and not tree.args
             ):
-                out = {kw.arg: ast.literal_eval(kw.value) for kw in tree.keywords}
+                out = {str(kw.arg): ast.literal_eval(kw.value) for kw in tree.keywords}
             else:
                 out = ast.literal_eval(tree)
         except (SyntaxError, ValueError) as exc:

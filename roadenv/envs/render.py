@@ -53,25 +53,24 @@ class RideRenderer:
         self.ax_rear = self.fig.add_subplot(grid[0, 2])
         self.ax_damp = self.fig.add_subplot(grid[1, :])
         g = VERTICAL_GAIN
-        small = {"fontsize": 7}
         # --- static: limits, labels with units, ticks --------------------------------
         ax = self.ax_side
         ax.set_xlim(AHEAD_M - WINDOW_M, AHEAD_M)
         ax.set_ylim(-1.0, 2.4)
         ax.set_aspect("equal", adjustable="box")
-        ax.set_xlabel("distance from the front axle [m]", **small)
-        ax.set_ylabel(f"height [m], motion x{g:g}", **small)
+        ax.set_xlabel("distance from the front axle [m]", fontsize=7)
+        ax.set_ylabel(f"height [m], motion x{g:g}", fontsize=7)
         ax = self.ax_rear
         ax.set_xlim(1.4, -1.4)  # seen from behind: left on the left
         ax.set_ylim(-1.0, 2.4)
         ax.set_aspect("equal", adjustable="box")
-        ax.set_xlabel("lateral position [m], + left", **small)
-        ax.set_ylabel(f"height [m], motion x{g:g}", **small)
+        ax.set_xlabel("lateral position [m], + left", fontsize=7)
+        ax.set_ylabel(f"height [m], motion x{g:g}", fontsize=7)
         ax = self.ax_damp
         ax.set_xlim(0.0, veh.c_max * 1.05)
         ax.axvline(veh.c_min, color="0.5", lw=0.8)
-        ax.set_xlabel("damper coefficient [N s/m]", **small)
-        ax.set_ylabel("damper", **small)
+        ax.set_xlabel("damper coefficient [N s/m]", fontsize=7)
+        ax.set_ylabel("damper", fontsize=7)
         for a in (self.ax_side, self.ax_rear, self.ax_damp):
             a.tick_params(labelsize=7)
         # --- moving artists (drawn per frame) -----------------------------------------
@@ -79,22 +78,22 @@ class RideRenderer:
         (self._road,) = self.ax_side.plot(self._x_rel, np.zeros(N_ROAD_POINTS), color="0.3", lw=1.5)
         self._wheel_x = np.array([0.0, -(veh.cg_to_front_axle + veh.cg_to_rear_axle)])
         self._side_wheels = [
-            self.ax_side.add_patch(Circle((x, WHEEL_RADIUS), WHEEL_RADIUS, color="0.15"))
-            for x in self._wheel_x
+            Circle((x, WHEEL_RADIUS), WHEEL_RADIUS, color="0.15") for x in self._wheel_x
         ]
+        for patch in self._side_wheels:
+            self.ax_side.add_patch(patch)
         self._body_x = np.array([0.6, self._wheel_x[1] - 0.8])  # body ends, front axle at 0
-        self._side_body = self.ax_side.add_patch(
-            Polygon(np.zeros((4, 2)), closed=True, color="tab:blue", alpha=0.8)
-        )
+        self._side_body = Polygon(np.zeros((4, 2)), closed=True, color="tab:blue", alpha=0.8)
+        self.ax_side.add_patch(self._side_body)
         self._ys = np.array([veh.half_track, -veh.half_track])
         (self._rear_road,) = self.ax_rear.plot(self._ys, np.zeros(2), "o-", color="0.3")
-        self._rear_body = self.ax_rear.add_patch(
-            Polygon(np.zeros((4, 2)), closed=True, color="tab:blue", alpha=0.8)
-        )
+        self._rear_body = Polygon(np.zeros((4, 2)), closed=True, color="tab:blue", alpha=0.8)
+        self.ax_rear.add_patch(self._rear_body)
         self._rear_wheels = [
-            self.ax_rear.add_patch(Circle((y, WHEEL_RADIUS), WHEEL_RADIUS, color="0.15"))
-            for y in self._ys
+            Circle((y, WHEEL_RADIUS), WHEEL_RADIUS, color="0.15") for y in self._ys
         ]
+        for patch in self._rear_wheels:
+            self.ax_rear.add_patch(patch)
         bars = self.ax_damp.barh(["FL", "FR", "RL", "RR"], np.zeros(4), color="tab:orange")
         self._bars = list(bars.patches)
         self._side_title = self.ax_side.set_title(" ", fontsize=9)
