@@ -146,3 +146,22 @@ def test_linear_reward_selects_one_objective(w: list[float]) -> None:
     env.reset(seed=0)
     _, r, *_, info = env.step(np.zeros(4, dtype=np.float32))
     assert r == info["vector_reward"][int(np.argmax(w))]
+
+
+def test_mo_gymnasium_reward_wrappers_act_on_one_objective() -> None:
+    from mo_gymnasium.wrappers import MOClipReward, MONormalizeReward
+
+    a = np.full(4, 0.5, dtype=np.float32)
+    raw = MORoadRideEnv(**SHORT)
+    clipped = MOClipReward(MORoadRideEnv(**SHORT), idx=2, min_r=-0.5, max_r=0.0)
+    normed = MONormalizeReward(MORoadRideEnv(**SHORT), idx=0)
+    for env in (raw, clipped, normed):
+        env.reset(seed=9)
+    for _ in range(20):
+        r = raw.step(a)[1]
+        rc = clipped.step(a)[1]
+        rn = normed.step(a)[1]
+        # Only the wrapped objective changes.
+        np.testing.assert_array_equal(np.delete(rc, 2), np.delete(r, 2))
+        assert rc[2] == np.clip(r[2], -0.5, 0.0)
+        np.testing.assert_array_equal(rn[1:], r[1:])
