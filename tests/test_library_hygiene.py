@@ -7,15 +7,25 @@ import subprocess
 import sys
 
 SCRIPT = r"""
-import json, os, pkgutil, importlib, warnings
+import importlib, inspect, json, pkgutil, warnings
 import matplotlib
 
-# Third-party libraries install warning filters of their own when imported: import them
-# first, so that what changes afterwards is the project's doing.
-for dep in ("numpy", "scipy.signal", "scipy.linalg", "numba", "torch", "gymnasium",
-            "stable_baselines3", "stable_baselines3.common.vec_env", "tqdm", "tqdm.auto",
-            "tqdm.rich", "rich", "matplotlib.figure", "matplotlib.backends.backend_agg"):
-    importlib.import_module(dep)
+# Record who installs a process-wide warning filter or picks a backend: third-party
+# libraries may (ray, torch do on import); the project's own modules must not.
+calls = []
+
+
+def spy(name, original):
+    def wrapper(*args, **kwargs):
+        calls.append((name, inspect.stack()[1].frame.f_globals.get("__name__", "?")))
+        return original(*args, **kwargs)
+
+    return wrapper
+
+
+warnings.filterwarnings = spy("warnings.filterwarnings", warnings.filterwarnings)
+warnings.simplefilter = spy("warnings.simplefilter", warnings.simplefilter)
+matplotlib.use = spy("matplotlib.use", matplotlib.use)
 
 
 def umask():
@@ -23,11 +33,7 @@ def umask():
         return next(line.split()[1] for line in fh if line.startswith("Umask:"))
 
 
-before = {
-    "filters": repr(warnings.filters),
-    "backend": matplotlib.rcParams._get_backend_or_none(),
-    "umask": umask(),
-}
+before = {"backend": matplotlib.rcParams._get_backend_or_none(), "umask": umask()}
 import roadenv, agents
 
 names = []
@@ -35,12 +41,9 @@ for pkg in (roadenv, agents):
     for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
         importlib.import_module(info.name)
         names.append(info.name)
-after = {
-    "filters": repr(warnings.filters),
-    "backend": matplotlib.rcParams._get_backend_or_none(),
-    "umask": umask(),
-}
-print(json.dumps({"before": before, "after": after, "modules": len(names)}))
+after = {"backend": matplotlib.rcParams._get_backend_or_none(), "umask": umask()}
+ours = [c for c in calls if c[1].split(".")[0] in ("roadenv", "agents")]
+print(json.dumps({"before": before, "after": after, "modules": len(names), "ours": ours}))
 """
 
 
@@ -50,6 +53,7 @@ def test_importing_every_module_sets_no_process_wide_state() -> None:
     )
     doc = json.loads(out.stdout.strip().splitlines()[-1])
     assert doc["modules"] > 40
+    assert doc["ours"] == []  # no warning filter or backend set by a module of ours
     assert doc["after"] == doc["before"]
 
 

@@ -18,7 +18,9 @@ i of every agent starts at the same offset on it, drawn from seed + i. Every nam
 model path, road file and option is checked before any episode runs: a bad one is a
 one-line error (exit 2) and nothing is written.
 Writes OUT/results.md, results.csv, results.json, episodes.csv and the figures,
-each atomically, and prints the markdown tables.
+each atomically, and prints the markdown tables; ``--objectives`` adds each agent's
+MORoadRide-v0 objectives (objectives.md, objectives.csv) and every agent on the
+comfort / tyre-load objective plane (objectives_comfort_vs_tyre.png).
 
 ``oracle`` among the agents adds the non-causal semi-active optimum on every road
 (:mod:`roadenv.evaluation.oracle`, warm-started from ``--oracle-warm-start``, tuned
@@ -118,6 +120,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="episode length [s] (env default 10)",
     )
     p.add_argument("--out", required=True, help="output directory")
+    p.add_argument(
+        "--objectives",
+        action="store_true",
+        help="also write each agent's MORoadRide-v0 objectives (objectives.md, objectives.csv) "
+        "and the figure of every agent on the comfort / tyre-load objective plane",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the figures")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -243,7 +251,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         active_bound=active_bound_function(),
     )
-    written = save(result, out, plots=not args.no_plots)
+    written = save(result, out, plots=not args.no_plots, objectives=args.objectives)
     print(to_markdown(result))
     print(f"wrote {', '.join(str(p) for p in written)}")
     return 0

@@ -94,8 +94,14 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     its coefficient applied, is in `info` (`reward_comfort`, ...), with the raw
     signals for episode ride metrics: `weighted_acc`, `body_acc`, `pitch`, `roll`,
     `tire_force` (4), `deflection` (4), `bump_force` (4), `damper_energy` (J this
-    step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`, `road_class`
-    (`"measured"` on a `road_file`).
+    step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`,
+    `road_class_index` (the episode's ISO 8608 class, 0 = A ... 7 = H; -1 on a
+    `road_file`), and the
+    flags `liftoff` and `overtravel`. Every value is a number with a numpy dtype: a
+    `numpy.float64`, a `numpy.int64` (the class index), a 0-d bool array (the flags)
+    or a float64 array of four (FL, FR, RL, RR), so the vector env (which adds
+    Gymnasium's `_key` masks), a `SyncVectorEnv` of single envs and TensorDict-based
+    libraries (TorchRL) all see the same keys and types.
 
     ## Starting State
 
@@ -125,7 +131,9 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `vehicle=VehicleParams(...)` or a dict, `road_file=None`, `road_joint=5.0`,
     `obstacles=()` (a list of dicts of `ObstacleSpec`'s fields).
     `render_mode="rgb_array"` draws a side and a rear view of the car over the road
-    with the four coefficients.
+    with the four coefficients, one frame per control step: `metadata["render_fps"]` is
+    `control_hz` (100 by default), so a video recorded with `RecordVideo` plays in real
+    time.
 
     ## Measured roads and obstacles
 
@@ -147,9 +155,14 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Version History
 
     * v0: initial release.
+    * v0, info change (0.1.0, before any release): `info["road_class"]` (a letter)
+      became `info["road_class_index"]` (an int, 0 = A ... 7 = H), so that `info`
+      holds numbers only, and the native vector env's info carries Gymnasium's
+      `_key` masks; keys, dtypes and values are those of a `SyncVectorEnv` of single
+      envs in every autoreset mode. Dynamics, observations and rewards are unchanged.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
 
     def __init__(
         self,
@@ -161,12 +174,18 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.config = make_config(config, **options)
         self.render_mode = render_mode
-        self.core = RideCore(self.config, 1)
+        # One frame per control step: a recorded video plays in real time.
+        self.metadata = {**type(self).metadata, "render_fps": self.config.control_hz}
+        self.core = RideCore(self._core_config(), 1)
         self.action_space = _common.action_space()
         self.observation_space = _common.observation_space(self.core)
         self.observation_names = _common.observation_names(self.core)
         self._renderer: Any = None
         self._ended = False
+
+    def _core_config(self) -> RideConfig:
+        """The configuration of the batched core (the env's own; MORoadRide-v0 overrides it)."""
+        return self.config
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

@@ -84,7 +84,7 @@ def test_start_offset_is_drawn_from_the_seed(sine_road: Path) -> None:
         x = np.array([start, start - env.config.vehicle.wheelbase])
         h = want.heights(x[:1])[:, 0]
         np.testing.assert_allclose(road_obs, h, rtol=0, atol=1e-8)  # float32 road
-        assert info["road_class"] == "measured"
+        assert info["road_class_index"] == -1  # a measured road has no ISO class
     # The same seed gives the same offset; a vector env's env i is a single env seeded s + i.
     first = env.reset(seed=7)[0]
     assert env.reset(seed=7)[0].tobytes() == first.tobytes()
