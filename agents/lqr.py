@@ -210,7 +210,30 @@ def clipped_optimal(force: np.ndarray, v_r: np.ndarray, c_min: float, c_max: flo
     return clipped_ratio(-force, v_r, c_min, c_max, force * v_r < 0.0)
 
 
-class ClippedLQR(Controller):
+class ClippedOptimalLaw(Controller):
+    """A law that asks the damper for a desired body force ``F*`` (Tseng & Hrovat 1990).
+
+    Subclasses give :meth:`desired_force` and read the 14 states first (``heave`` ..
+    ``wheel_rate_RR``); ``self._t`` is the corner matrix of the car.
+    """
+
+    _t: np.ndarray
+
+    def desired_force(self, read: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def damper_rate(self, read: np.ndarray) -> np.ndarray:
+        """v_r = T q_b' - z_u' (n, 4) [m/s], + in extension."""
+        rates = read[:, 7:14]
+        return rates[:, :3] @ self._t.T - rates[:, 3:7]
+
+    def damping(self, read: np.ndarray) -> np.ndarray:
+        return clipped_optimal(
+            self.desired_force(read), self.damper_rate(read), self.c_min, self.c_max
+        )
+
+
+class ClippedLQR(ClippedOptimalLaw):
     """Clipped-optimal semi-active law from an LQR on the linear model (``obs_mode="full"``).
 
     Reads the 14 states of the full observation (``heave`` .. ``wheel_rate_RR``) and the
@@ -258,13 +281,3 @@ class ClippedLQR(Controller):
     def desired_force(self, read: np.ndarray) -> np.ndarray:
         """F* = -K x (n, 4): the LQR's body force at each corner [N], + up."""
         return -self.relative_state(read) @ self.design.K.T
-
-    def damper_rate(self, read: np.ndarray) -> np.ndarray:
-        """v_r = T q_b' - z_u' (n, 4) [m/s], + in extension."""
-        rates = read[:, 7:14]
-        return rates[:, :3] @ self._t.T - rates[:, 3:7]
-
-    def damping(self, read: np.ndarray) -> np.ndarray:
-        return clipped_optimal(
-            self.desired_force(read), self.damper_rate(read), self.c_min, self.c_max
-        )

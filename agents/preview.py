@@ -66,8 +66,13 @@ from typing import Any
 import numpy as np
 from scipy.linalg import expm, solve_discrete_are
 
-from agents.base import Controller, LayoutSource, corner_channels, resolve_layout
-from agents.lqr import FORCE_SCALE, clipped_optimal, force_input_matrix, reward_outputs
+from agents.base import LayoutSource, corner_channels, resolve_layout
+from agents.lqr import (
+    FORCE_SCALE,
+    ClippedOptimalLaw,
+    force_input_matrix,
+    reward_outputs,
+)
 from agents.road_model import RoadModel, fixed_speed, road_model_for
 from roadenv._validation import check_choice, check_nonnegative, check_positive
 from roadenv.comfort.iso2631 import weighting_sos
@@ -629,7 +634,7 @@ def interpolation_matrix(points: np.ndarray, targets: np.ndarray) -> np.ndarray:
 PREVIEW_COSTS = ("reward", "lqr")
 
 
-class PreviewLQR(Controller):
+class PreviewLQR(ClippedOptimalLaw):
     """Clipped optimal preview control (Tomizuka 1976; Hac 1992) on the ``full`` observation.
 
     Reads the car's 14 states, the road under the wheels, the Wk filter's states and
@@ -795,13 +800,3 @@ class PreviewLQR(Controller):
     def desired_force(self, read: np.ndarray) -> np.ndarray:
         """F* = -K X (n, 4) [N], + up."""
         return -read @ self._gain
-
-    def damper_rate(self, read: np.ndarray) -> np.ndarray:
-        """v_r = T q_b' - z_u' (n, 4) [m/s], + in extension."""
-        rates = read[:, 7:14]
-        return rates[:, :3] @ self._t.T - rates[:, 3:7]
-
-    def damping(self, read: np.ndarray) -> np.ndarray:
-        return clipped_optimal(
-            self.desired_force(read), self.damper_rate(read), self.c_min, self.c_max
-        )
