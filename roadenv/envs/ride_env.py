@@ -156,7 +156,7 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
 
     * v0: initial release.
     * v0, info change (0.1.0, before any release): `info["road_class"]` (a letter)
-      became `info["road_class_index"]` (an int, 0 = A ... 7 = H), so that `info`
+      became `info["road_class_index"]` (an int, 0 = A ... 7 = H, -1 on a `road_file`), so that `info`
       holds numbers only, and the native vector env's info carries Gymnasium's
       `_key` masks; keys, dtypes and values are those of a `SyncVectorEnv` of single
       envs in every autoreset mode. Dynamics, observations and rewards are unchanged.
