@@ -84,6 +84,21 @@ def force_input_matrix(p: VehicleParams) -> np.ndarray:
     return np.vstack([t.T, -np.eye(4)])
 
 
+def force_model(p: VehicleParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The design model of the force laws: ``x' = A x + B F + E z_r'`` (module docstring).
+
+    ``A`` (14, 14) is the plain model without passive damping (C = 0: the damper force
+    is the input), ``B`` (14, 4) = ``[0; M^-1 B_F]`` and ``E`` (14, 4) = ``[-G; 0]`` with
+    ``G`` the static road gain, for the state relative to the road.
+    """
+    a = state_space(p, damping=np.zeros(4)).A
+    b = np.zeros((14, 4))
+    b[7:, :] = np.linalg.inv(mass_matrix(p)) @ force_input_matrix(p)
+    e = np.zeros((14, 4))
+    e[:7, :] = -static_road_gain(p)
+    return a, b, e
+
+
 @dataclass(frozen=True)
 class RewardOutputs:
     """The reward's quadratic terms as linear outputs of the car, the road and the force.
@@ -127,12 +142,9 @@ def reward_outputs(
     """
     check_positive("travel_limit", travel_limit)
     check_nonnegative("comfort_gain", comfort_gain)
-    minv = np.linalg.inv(mass_matrix(p))
     t = corner_matrix(p)
-    a = state_space(p, damping=np.zeros(4)).A
+    a, b, _ = force_model(p)
     g = static_road_gain(p)
-    b = np.zeros((14, 4))
-    b[7:, :] = minv @ force_input_matrix(p)
     cx = np.zeros((10, 14))
     cz = np.zeros((10, 4))
     du = np.zeros((10, 4))
@@ -180,14 +192,8 @@ def design_lqr(
     check_positive("travel_limit", travel_limit)
     check_nonnegative("comfort_gain", comfort_gain)
     check_positive("control_weight", control_weight)
-    minv = np.linalg.inv(mass_matrix(p))
-    # The plain model without passive damping (C = 0): the damper force is the input.
-    a = state_space(p, damping=np.zeros(4)).A
-    b = np.zeros((14, 4))
-    b[7:, :] = minv @ force_input_matrix(p)
+    a, b, e = force_model(p)
     g = static_road_gain(p)
-    e = np.zeros((14, 4))
-    e[:7, :] = -g
     # Cost outputs y = Cy x + Dy F with weights W, relative to the static equilibrium.
     out = reward_outputs(p, w, travel_limit, comfort_gain)
     cy, dy, wy = out.Cx, out.Du, np.diag(out.weights)

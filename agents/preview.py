@@ -70,7 +70,7 @@ from agents.base import LayoutSource, corner_channels, resolve_layout
 from agents.lqr import (
     FORCE_SCALE,
     ClippedOptimalLaw,
-    force_input_matrix,
+    force_model,
     reward_outputs,
 )
 from agents.road_model import RoadModel, fixed_speed, road_model_for
@@ -79,7 +79,7 @@ from roadenv.comfort.iso2631 import weighting_sos
 from roadenv.comfort.streaming import sos_filter_batch
 from roadenv.envs.config import RewardWeights, RideConfig
 from roadenv.envs.observation import PREVIEW_SIDES, STATE_NAMES, n_filter_states
-from roadenv.vehicle.model import corner_matrix, mass_matrix, state_space, static_road_gain
+from roadenv.vehicle.model import corner_matrix, static_road_gain
 from roadenv.vehicle.params import VehicleParams
 
 # ======================================================================================
@@ -130,11 +130,7 @@ def car_discrete(p: VehicleParams, dt: float) -> CarDiscrete:
     constant over the step).
     """
     dt = check_positive("dt", dt)
-    a = state_space(p, damping=np.zeros(4)).A
-    b = np.zeros((14, 4))
-    b[7:, :] = np.linalg.inv(mass_matrix(p)) @ force_input_matrix(p)
-    e = np.zeros((14, 4))
-    e[:7, :] = -static_road_gain(p)
+    a, b, e = force_model(p)
     big = np.zeros((26, 26))
     big[:14, :14] = a
     big[:14, 14:18] = b
