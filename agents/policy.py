@@ -231,6 +231,11 @@ def check_policy_path(path: str | Path) -> dict[str, Any]:
     when the run trained on normalised observations. Returns the config document
     (for an rl-zoo3 run, :meth:`roadenv.rundir.ZooRun.document`).
     """
+    return _checked_run_files(path)[3]
+
+
+def _checked_run_files(path: str | Path) -> tuple[Path, Path, Path, dict[str, Any]]:
+    """:func:`_run_files` of ``path`` after the checks of :func:`check_policy_path`."""
     run_dir, model, vn_path, cfg = _run_files(path)
     where = run_dir / "config.json" if cfg.get("source") != "rl-zoo3" else vn_path.parent
     try:
@@ -245,7 +250,7 @@ def check_policy_path(path: str | Path) -> dict[str, Any]:
             f"(hyperparameters' normalize) but {VECNORMALIZE} is missing; without it the "
             "policy would see raw observations"
         )
-    return cfg
+    return run_dir, model, vn_path, cfg
 
 
 def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") -> SB3Policy:
@@ -261,8 +266,7 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
         ValueError: malformed config, corrupted model zip or vecnormalize.pkl, or
             a missing vecnormalize.pkl for a run that normalised its observations.
     """
-    cfg = check_policy_path(path)
-    run_dir, model_path, vn_path, _ = _run_files(path)
+    run_dir, model_path, vn_path, cfg = _checked_run_files(path)
     cls = algo_class(cfg["algo"])
     try:
         model = cls.load(str(model_path), device=device)
