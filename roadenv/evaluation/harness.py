@@ -223,7 +223,9 @@ def evaluate(
     if active_bound is not None and not callable(active_bound):
         raise ValueError("active_bound must be a function (road_class, speed_kmh, config)")
     order = [REFERENCE] + [n for n in pool if n != REFERENCE]
-    # Validate every env configuration and binding before running anything.
+    # Validate every env configuration and binding before running anything; the agents
+    # bound here (to the config of the env they will drive) are the ones that run.
+    bound: dict[tuple[str, float, str], Any] = {}
     for cls, v in conds:
         shared = make_config(**base, **road_options(cls), speed_kmh=v)
         if shared.road_file is not None:
@@ -239,7 +241,7 @@ def evaluate(
                 except (TypeError, ValueError) as exc:
                     raise ValueError(f"agent {name!r}: {exc}") from exc
             else:
-                bind_agent(name, pool[name], cfg)
+                bound[cls, v, name] = bind_agent(name, pool[name], cfg)
 
     from tqdm.auto import tqdm
 
@@ -266,7 +268,7 @@ def evaluate(
                     )
                     agent = ReplayPolicy(np.stack([o.actions for o in cres.oracle]))
                 else:
-                    agent = bind_agent(name, pool[name], envs[key])
+                    agent = bound[cls, v, name]
                 r = rollout(agent, envs[key], seed, record=psd)
                 if isinstance(pool[name], Oracle):
                     _check_replay(name, cres, r.metrics["mean_reward"])
