@@ -23,13 +23,15 @@ from __future__ import annotations
 
 import pickle
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from agents.base import LayoutSource, resolve_layout
-from roadenv.envs.config import make_config
+from agents.residual import RESIDUAL_CHANNELS, ResidualBase
+from roadenv.envs.config import make_config, merge_env_kwargs
 from roadenv.envs.observation import layout_options, observation_names
 from roadenv.rundir import (
     MODEL_ZIP,
@@ -39,6 +41,7 @@ from roadenv.rundir import (
     frame_stack_of,
     normalises_observations,
     read_run_config,
+    residual_of,
 )
 
 #: algo name -> (module, class) of the model that loads it (TQC, CrossQ: sb3-contrib).
@@ -67,6 +70,15 @@ def algo_class(algo: str) -> Any:
         raise ImportError(f'{algo} needs {module} (pip install -e ".[contrib]"): {exc}') from exc
 
 
+@dataclass
+class PolicyState:
+    """The memory of a residual policy between two ``predict`` calls: the law's (its
+    Kalman filter) and the network's (its frame stack or recurrent state)."""
+
+    law: Any = None
+    network: Any = None
+
+
 class SB3Policy:
     """An SB3 model with its observation normalisation, bound to its training layout.
 
@@ -84,6 +96,10 @@ class SB3Policy:
             episode starts from zeros. With more than one, ``predict`` keeps the stack
             of each env of the batch in SB3's ``state`` (pass back the returned state
             and ``episode_start``, as ``evaluate_policy`` and the harness do).
+        residual: the law under a residual policy (:mod:`agents.residual`), or None:
+            the network then sees the observation with the law's commands appended and
+            its output corrects them. The law's memory and the frame stack travel
+            together in ``state`` as a :class:`PolicyState`.
     """
 
     def __init__(
@@ -94,6 +110,7 @@ class SB3Policy:
         name: str = "policy",
         path: Path | None = None,
         frame_stack: int = 1,
+        residual: ResidualBase | None = None,
     ) -> None:
         cfg = make_config(**env_kwargs)
         if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
@@ -106,6 +123,19 @@ class SB3Policy:
         self.vecnormalize = vecnormalize
         self.name = name
         self.path = path
+        self.residual = residual
+        if residual is not None and residual.observation_names != self.observation_names:
+            raise ValueError(
+                f"policy {name!r}: its residual law {residual.law_name!r} is bound to a "
+                f"{len(residual.observation_names)}-channel observation, the policy to "
+                f"{len(self.observation_names)} channels"
+            )
+
+    @property
+    def network_width(self) -> int:
+        """Width of one observation of the network (before the frame stack)."""
+        extra = len(RESIDUAL_CHANNELS) if self.residual is not None else 0
+        return len(self.observation_names) + extra
 
     def bind(self, env: LayoutSource) -> SB3Policy:
         """This policy, after checking that ``env`` has its training layout.
@@ -156,7 +186,24 @@ class SB3Policy:
                 f"{len(self.observation_names)} channels (env options {self.env_options}); "
                 f"got shape {np.shape(observation)}"
             )
-        obs = self.normalize(observation)
+        if self.residual is None:
+            return self._network_actions(
+                self.normalize(observation), state, episode_start, deterministic
+            )
+        st = state if isinstance(state, PolicyState) else PolicyState()
+        law, law_state = self.residual.law_actions(observation, st.law, episode_start)
+        residual, net_state = self._network_actions(
+            self.normalize(self.residual.augment(observation, law)),
+            st.network,
+            episode_start,
+            deterministic,
+        )
+        return self.residual.combine(law, residual), PolicyState(law_state, net_state)
+
+    def _network_actions(
+        self, obs: np.ndarray, state: Any, episode_start: np.ndarray | None, deterministic: bool
+    ) -> tuple[np.ndarray, Any]:
+        """The model's actions on normalised observations, through the frame stack."""
         if self.frame_stack > 1:
             obs, state = self.stack(obs, state, episode_start)
             actions, _ = self.model.predict(obs, deterministic=deterministic)
@@ -277,11 +324,15 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
         ) from exc
     layout = observation_names(make_config(**cfg["env_kwargs"]))
     frame_stack = frame_stack_of(cfg)
+    residual = residual_base(cfg)
+    width = len(layout) + (len(RESIDUAL_CHANNELS) if residual is not None else 0)
     trained = getattr(getattr(model, "observation_space", None), "shape", None)
-    if trained is not None and tuple(trained) != (len(layout) * frame_stack,):
+    if trained is not None and tuple(trained) != (width * frame_stack,):
         raise RunDirError(
             f"{model_path}: the model observes shape {tuple(trained)}, but the env options "
-            f"the run trained with give {len(layout)} channels (frame_stack {frame_stack})"
+            f"the run trained with give {len(layout)} channels (frame_stack {frame_stack}"
+            + (f", residual over {residual.law_name}" if residual is not None else "")
+            + ")"
         )
     vecnormalize = None
     if vn_path.is_file():
@@ -300,4 +351,21 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
         name=name if name is not None else run_dir.name,
         path=run_dir,
         frame_stack=frame_stack,
+        residual=residual,
     )
+
+
+def residual_base(doc: dict[str, Any]) -> ResidualBase | None:
+    """The law under the run's residual policy (designed as in training), or None.
+
+    The law is designed for the run's env options with ``residual_env`` over them.
+    """
+    spec = residual_of(doc)
+    if spec is None:
+        return None
+    law, scale, design_env = spec
+    try:
+        config = make_config(**merge_env_kwargs(doc["env_kwargs"], design_env))
+        return ResidualBase(law, config, scale)
+    except (TypeError, ValueError) as exc:
+        raise RunDirError(f"config.json: residual law {law!r}: {exc}") from exc

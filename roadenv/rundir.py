@@ -67,6 +67,28 @@ def frame_stack_of(doc: dict[str, Any]) -> int:
     return value
 
 
+def residual_of(doc: dict[str, Any]) -> tuple[str, float, dict[str, Any]] | None:
+    """(law, scale, design env options) of a residual run, or None (``hyperparameters``'
+    ``residual``, ``residual_scale`` and ``residual_env``; see :mod:`agents.residual`)."""
+    hp = doc.get("hyperparameters") or {}
+    law = hp.get("residual")
+    if law is None:
+        return None
+    scale = hp.get("residual_scale", 1.0)
+    design = hp.get("residual_env") or {}
+    if not isinstance(law, str):
+        raise RunDirError(f"config.json: hyperparameters.residual must be a law name, got {law!r}")
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or scale <= 0:
+        raise RunDirError(
+            f"config.json: hyperparameters.residual_scale must be a number > 0, got {scale!r}"
+        )
+    if not isinstance(design, dict):
+        raise RunDirError(
+            f"config.json: hyperparameters.residual_env must be an object, got {design!r}"
+        )
+    return law, float(scale), dict(design)
+
+
 # --- RL Baselines3 Zoo runs ------------------------------------------------------------
 #: The algorithms of an rl-zoo3 run that ``agents.load_policy`` loads (TQC from sb3-contrib).
 ZOO_ALGOS: tuple[str, ...] = ("ppo", "sac", "tqc")

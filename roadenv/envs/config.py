@@ -403,3 +403,16 @@ def make_config(config: RideConfig | None = None, **kwargs: Any) -> RideConfig:
         if isinstance(kwargs.get(key), list):
             kwargs[key] = tuple(kwargs[key])
     return dataclasses.replace(base, **kwargs) if kwargs else base
+
+
+def merge_env_kwargs(base: dict[str, Any], over: dict[str, Any] | None) -> dict[str, Any]:
+    """``base`` env options with ``over`` on top; the nested ``reward`` and ``vehicle``
+    options are merged field by field (``{"reward": {"tyre": 0.5}}`` keeps the recipe's
+    other reward weights)."""
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items()}
+    for key, value in (over or {}).items():
+        if key in ("reward", "vehicle") and isinstance(value, dict):
+            out[key] = {**dict(out.get(key) or {}), **value}
+        else:
+            out[key] = value
+    return out

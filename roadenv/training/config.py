@@ -27,13 +27,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from roadenv.envs.config import RewardWeights, RideConfig, make_config
+from roadenv.envs.config import RewardWeights, RideConfig, make_config, merge_env_kwargs
 from roadenv.rundir import ALGOS
 from roadenv.training.presets import (
     DEFAULT_PRESET,
     Preset,
     get_preset,
-    merge_env_kwargs,
     preset_from_dict,
     preset_to_dict,
 )

@@ -17,6 +17,7 @@ from typing import Any
 
 import torch.nn as nn
 
+from agents.residual import check_residual
 from roadenv._validation import check_choice, check_positive
 
 #: Activation functions a preset may name (a lookup table, not ``eval``).
@@ -37,6 +38,11 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
         raise ValueError(f"frame_stack must be an integer in [1, 64], got {preset.frame_stack!r}")
     if not 0.0 < preset.gamma <= 1.0:
         raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
+    check_residual(preset.residual, preset.residual_scale)
+    if not isinstance(preset.residual_env, dict):
+        raise ValueError(
+            f"residual_env must be a dict of RoadRide-v0 options, got {preset.residual_env!r}"
+        )
 
 
 def _linear(initial: float) -> Any:
@@ -88,8 +94,14 @@ class PPOPreset:
     # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
     frame_stack: int = 1
     # RoadRide-v0 options of the recipe (observation, reward weights): a run's env
-    # options are these with the explicit ones over them (:func:`merge_env_kwargs`).
+    # options are these with the explicit ones over them (:func:`roadenv.envs.config.merge_env_kwargs`).
     env: dict[str, Any] = dataclasses.field(default_factory=dict)
+    # Residual policy (agents.residual): the network corrects this classical law's
+    # command by up to +-residual_scale; the law is designed for the run's env options
+    # with residual_env over them. None: the network commands the dampers alone.
+    residual: str | None = None
+    residual_scale: float = 1.0
+    residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     @property
     def algo(self) -> str:
@@ -159,8 +171,14 @@ class SACPreset:
     # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
     frame_stack: int = 1
     # RoadRide-v0 options of the recipe (observation, reward weights): a run's env
-    # options are these with the explicit ones over them (:func:`merge_env_kwargs`).
+    # options are these with the explicit ones over them (:func:`roadenv.envs.config.merge_env_kwargs`).
     env: dict[str, Any] = dataclasses.field(default_factory=dict)
+    # Residual policy (agents.residual): the network corrects this classical law's
+    # command by up to +-residual_scale; the law is designed for the run's env options
+    # with residual_env over them. None: the network commands the dampers alone.
+    residual: str | None = None
+    residual_scale: float = 1.0
+    residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     @property
     def algo(self) -> str:
@@ -314,7 +332,6 @@ DEFAULT_PRESET: dict[str, str] = {
     "tqc": "tqc-default",
     "crossq": "crossq-default",
 }
-#: The algorithms train.py trains.
 
 
 def get_preset(name: str) -> Preset:
@@ -351,6 +368,11 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
     kw = dict(values)
     if "net_arch" in kw:
         kw["net_arch"] = tuple(int(x) for x in kw["net_arch"])
+    if "residual_env" in kw and not isinstance(kw["residual_env"], dict):
+        raise ValueError(
+            f"hyperparameter 'residual_env' must be an object of RoadRide-v0 options, "
+            f"got {kw['residual_env']!r}"
+        )
     if "env" in kw and not isinstance(kw["env"], dict):
         raise ValueError(
             f"hyperparameter 'env' must be an object of RoadRide-v0 options, got {kw['env']!r}"
@@ -366,19 +388,6 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
         return cls(**kw)
     except TypeError as exc:
         raise ValueError(str(exc)) from exc
-
-
-def merge_env_kwargs(base: dict[str, Any], over: dict[str, Any] | None) -> dict[str, Any]:
-    """``base`` env options with ``over`` on top; the nested ``reward`` and ``vehicle``
-    options are merged field by field (``{"reward": {"tyre": 0.5}}`` keeps the recipe's
-    other reward weights)."""
-    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items()}
-    for key, value in (over or {}).items():
-        if key in ("reward", "vehicle") and isinstance(value, dict):
-            out[key] = {**dict(out.get(key) or {}), **value}
-        else:
-            out[key] = value
-    return out
 
 
 def _plain(v: Any) -> Any:

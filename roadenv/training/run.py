@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.policy import algo_class
+from agents.policy import algo_class, residual_base
 from roadenv._io import atomic_path, atomic_write_text
 from roadenv.rundir import (
     COMMAND_TXT,
@@ -120,7 +120,8 @@ def setup_torch(seed: int | None = None) -> None:
 
 
 def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None = None) -> Any:
-    """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states."""
+    """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states;
+    a residual recipe's law wraps it first (:class:`ResidualVecEnv`)."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from roadenv.envs.sb3 import make_sb3_vec_env
@@ -137,6 +138,11 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
             )
         for i, state in enumerate(rng_states):
             venv.core.rngs[i] = ck.rng_from_json(state)
+    base = residual_base(config.to_dict())
+    if base is not None:
+        from roadenv.training.residual import ResidualVecEnv
+
+        venv = ResidualVecEnv(venv, base)
     return VecMonitor(venv)
 
 
@@ -296,6 +302,7 @@ def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
     from roadenv.evaluation.rollout import env_for, rollout
 
     env = env_for(episodes, config.env_kwargs)
+    residual = residual_base(config.to_dict())
     ref = rollout(make_agent("passive", env), env, VALIDATION_SEED, record=False).metrics
     ref_wk = float(np.mean(ref["body_acc_weighted_rms"]))
     ref_tyre = float(np.mean(ref["tire_force_rms"]))
@@ -307,6 +314,7 @@ def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
             vecnormalize=venv,
             name="val",
             frame_stack=config.preset.frame_stack,
+            residual=residual,
         )
         r = rollout(policy, env, VALIDATION_SEED, record=False)
         out = {k: float(np.mean(r.metrics[k])) for k in VALIDATION_METRICS}

@@ -1,0 +1,114 @@
+"""Residual policies: a learned correction on top of a classical law.
+
+Residual policy learning (Silver et al. 2018, "Residual Policy Learning"; Johannink
+et al. 2019, "Residual Reinforcement Learning for Robot Control") trains a network
+to correct a controller rather than to replace it. Here the policy's damper command
+is
+
+    a = clip(a_law + scale * clip(r, -1, 1), -1, 1)
+
+where ``a_law`` is the law's command on the same observation and ``r`` the network's
+output. The network observes the env's observation with ``a_law`` appended as four
+channels (:data:`RESIDUAL_CHANNELS`), so it knows what it corrects. With ``r = 0`` the
+policy is the law, so learning starts from the law's score, not from random dampers,
+and the correction only has to learn what the law's linear model misses (the clipped
+semi-active force, the bump stops, the reward's non-quadratic terms).
+
+The law is designed once, for the config it is given (in training: the training
+env's, or the recipe's ``residual_env`` over it), and that design is part of the
+policy: binding the policy to another condition's env checks the layout and keeps the
+design, as a trained network keeps its weights. A law with memory (the Kalman laws)
+carries it in the policy's ``state``, restarted at ``episode_start``.
+
+The same :class:`ResidualBase` drives training (``roadenv.training.residual``'s VecEnv
+wrapper) and evaluation (:class:`agents.policy.SB3Policy`), so the two cannot differ.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from agents.base import LayoutSource, resolve_layout
+from agents.registry import check_agent_name, make_agent
+from roadenv.vehicle.params import CORNERS
+
+#: Channels appended to the observation the network sees: the law's command per corner.
+RESIDUAL_CHANNELS: tuple[str, ...] = tuple(f"base_action_{c}" for c in CORNERS)
+#: Largest residual scale: a correction of at most +-2 spans the whole action range.
+MAX_RESIDUAL_SCALE = 2.0
+
+
+def check_residual(law: Any, scale: Any) -> None:
+    """Refuse a residual spec before any work: an unknown law or a scale outside (0, 2]."""
+    if law is not None:
+        if not isinstance(law, str):
+            raise ValueError(f"residual must be a law name or None, got {law!r}")
+        try:
+            check_agent_name(law)
+        except ValueError as exc:
+            raise ValueError(f"residual: {exc}") from exc
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)):
+        raise ValueError(f"residual_scale must be a number in (0, 2], got {scale!r}")
+    if not 0.0 < float(scale) <= MAX_RESIDUAL_SCALE:
+        raise ValueError(f"residual_scale must be in (0, {MAX_RESIDUAL_SCALE:g}], got {scale!r}")
+
+
+class ResidualBase:
+    """The law under a residual policy, and the two maps around the network.
+
+    Args:
+        law: registry name of the law (e.g. ``preview_lqr_kf``).
+        design_env: what the law is designed for and bound to (a RideConfig, an env,
+            ...: see :func:`agents.base.resolve_layout`); tuned gains as ``make_agent``.
+        scale: the residual's reach in action units (``a_law + scale * r``).
+        gains: law parameters over the tuned ones.
+    """
+
+    def __init__(
+        self, law: str, design_env: LayoutSource, scale: float = 1.0, **gains: Any
+    ) -> None:
+        check_residual(law, scale)
+        self.law_name = law
+        self.scale = float(scale)
+        self.law = make_agent(law, design_env, **gains)
+        self.observation_names: tuple[str, ...] = tuple(self.law.observation_names)
+
+    @property
+    def network_names(self) -> tuple[str, ...]:
+        """The channels the network observes: the env's, then :data:`RESIDUAL_CHANNELS`."""
+        return (*self.observation_names, *RESIDUAL_CHANNELS)
+
+    def check_layout(self, env: LayoutSource) -> None:
+        """ValueError unless ``env`` has the layout the law was designed on."""
+        names, _ = resolve_layout(env)
+        if tuple(names) != self.observation_names:
+            raise ValueError(
+                f"residual law {self.law_name!r} was designed on a {len(self.observation_names)}"
+                f"-channel observation; the env has {len(names)} channels"
+            )
+
+    def law_actions(
+        self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None
+    ) -> tuple[np.ndarray, Any]:
+        """The law's commands on ``observation`` (one or a batch) and its new state."""
+        actions, state = self.law.predict(
+            observation, state=state, episode_start=episode_start, deterministic=True
+        )
+        return np.asarray(actions, dtype=np.float32), state
+
+    @staticmethod
+    def augment(observation: np.ndarray, law_actions: np.ndarray) -> np.ndarray:
+        """The network's input: the observation with the law's commands appended."""
+        obs = np.asarray(observation, dtype=np.float32)
+        return np.concatenate([obs, np.asarray(law_actions, dtype=np.float32)], axis=-1)
+
+    def combine(self, law_actions: np.ndarray, residual: np.ndarray) -> np.ndarray:
+        """``clip(a_law + scale * clip(r, -1, 1), -1, 1)`` as float32."""
+        r = np.clip(np.asarray(residual, dtype=np.float32), -1.0, 1.0)
+        out = np.clip(np.asarray(law_actions, dtype=np.float32) + self.scale * r, -1.0, 1.0)
+        return out.astype(np.float32)
+
+    def __repr__(self) -> str:
+        return f"ResidualBase({self.law_name!r}, scale={self.scale:g})"
