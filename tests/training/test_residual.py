@@ -1,0 +1,152 @@
+"""Residual policies: the network corrects a classical law (agents.residual).
+
+What must hold: with a zero correction the policy *is* the law (same commands, same
+rewards, step for step); training (ResidualVecEnv) and evaluation (SB3Policy) compose
+the command identically, through episode ends; a saved residual run loads with its law;
+bad specs are refused before any work.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents import make_agent
+from agents.residual import RESIDUAL_CHANNELS, ResidualBase, check_residual
+from roadenv import make_sb3_vec_env
+from roadenv.envs.config import make_config
+from roadenv.training import RunOptions, make_train_config, train
+from roadenv.training.presets import get_preset, preset_from_dict
+from roadenv.training.residual import ResidualVecEnv
+
+PREVIEW = {"preview_points": 4, "preview_distance": 1.0, "preview_rear": True}
+# Short episodes, so that the tests cross episode ends (autoreset) quickly.
+SHORT = {**PREVIEW, "episode_seconds": 0.5}
+
+
+def test_combine_is_the_clipped_sum() -> None:
+    base = ResidualBase("skyhook", make_config(), scale=0.5)
+    law = np.array([[-1.0, 0.0, 0.9, 0.2]], dtype=np.float32)
+    r = np.array([[-1.0, 3.0, 0.5, -0.4]], dtype=np.float32)  # 3.0: clipped to 1 first
+    expected = np.clip(law + 0.5 * np.clip(r, -1, 1), -1, 1)
+    np.testing.assert_array_equal(base.combine(law, r), expected)
+    assert base.combine(law, r).dtype == np.float32
+    assert base.network_names[-4:] == RESIDUAL_CHANNELS
+
+
+@pytest.mark.parametrize(
+    ("law", "scale", "match"),
+    [
+        ("skyhok", 1.0, "residual: unknown agent"),
+        (3, 1.0, "residual must be a law name"),
+        ("skyhook", 0.0, r"residual_scale must be in \(0, 2\]"),
+        ("skyhook", 2.5, r"residual_scale must be in \(0, 2\]"),
+        ("skyhook", True, "residual_scale must be a number"),
+    ],
+)
+def test_bad_residual_specs_are_refused(law: object, scale: object, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        check_residual(law, scale)
+    with pytest.raises(ValueError, match=match):
+        dataclasses.replace(get_preset("ppo-fast"), residual=law, residual_scale=scale)
+
+
+def test_a_zero_correction_is_the_law_step_for_step() -> None:
+    """ResidualVecEnv with r = 0 drives the env exactly as the Kalman law alone does."""
+    n = 3
+    plain = make_sb3_vec_env(n, seed=11, monitor=False, **SHORT)
+    wrapped_inner = make_sb3_vec_env(n, seed=11, monitor=False, **SHORT)
+    law = make_agent("preview_lqr_kf", plain)
+    wrapped = ResidualVecEnv(wrapped_inner, ResidualBase("preview_lqr_kf", wrapped_inner))
+    obs = plain.reset()
+    aug = wrapped.reset()
+    state, start = None, np.ones(n, dtype=bool)
+    ends = 0
+    for _ in range(120):  # 2.4 episodes of 50 steps
+        action, state = law.predict(obs, state, start)
+        np.testing.assert_array_equal(aug[:, : obs.shape[1]], obs)
+        np.testing.assert_allclose(aug[:, obs.shape[1] :], action, rtol=0, atol=0)
+        obs, rew, done, info = plain.step(action)
+        aug, rew_w, done_w, info_w = wrapped.step(np.zeros((n, 4), dtype=np.float32))
+        np.testing.assert_array_equal(rew_w, rew)
+        np.testing.assert_array_equal(done_w, done)
+        start = done
+        for i in np.flatnonzero(done):
+            ends += 1
+            term = info_w[i]["terminal_observation"]
+            assert term.shape == (obs.shape[1] + 4,)
+            np.testing.assert_array_equal(term[:-4], info[i]["terminal_observation"])
+    assert ends >= 2 * n
+
+
+def test_a_bad_layout_is_refused() -> None:
+    venv = make_sb3_vec_env(2, seed=0, monitor=False)  # no preview
+    with pytest.raises(ValueError, match="preview_lqr_kf"):
+        ResidualVecEnv(venv, ResidualBase("preview_lqr_kf", make_config(**PREVIEW)))
+
+
+def _residual_config(steps: int, **kw: object):  # type: ignore[no-untyped-def]
+    preset = dataclasses.replace(
+        get_preset("ppo-fast"),
+        name="ppo-residual-test",
+        residual="preview_lqr_kf",
+        residual_scale=0.5,
+        env=SHORT,
+    )
+    cfg = make_train_config("ppo", "ppo-fast", timesteps=steps, n_envs=2, **kw)  # type: ignore[arg-type]
+    return dataclasses.replace(cfg, preset=preset, env_kwargs=dict(SHORT))
+
+
+def test_a_saved_residual_run_drives_the_env_as_in_training(tmp_path: Path) -> None:
+    """load_policy rebuilds the law; its commands are the training wrapper's, step for step."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents import load_policy
+
+    cfg = _residual_config(512)
+    train(cfg, RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0), tmp_path / "r")
+    doc = json.loads((tmp_path / "r" / "config.json").read_text())
+    assert doc["hyperparameters"]["residual"] == "preview_lqr_kf"
+    policy = load_policy(tmp_path / "r")
+    assert policy.residual is not None and policy.residual.scale == 0.5
+
+    n = 2
+    inner = make_sb3_vec_env(n, seed=3, monitor=False, **SHORT)
+    wrapped = ResidualVecEnv(inner, ResidualBase("preview_lqr_kf", inner, scale=0.5))
+    venv = VecNormalize.load(str(tmp_path / "r" / "vecnormalize.pkl"), wrapped)
+    venv.training = False
+    model = PPO.load(str(tmp_path / "r" / "model.zip"), device="cpu")
+    obs_net = venv.reset()
+    # A twin of the same seeds: the loaded policy drives it from raw observations.
+    inner_twin = make_sb3_vec_env(n, seed=3, monitor=False, **SHORT)
+    raw = inner_twin.reset()
+    state, start = None, np.ones(n, dtype=bool)
+    for _ in range(80):  # crosses an episode end (50 steps)
+        residual, _ = model.predict(obs_net, deterministic=True)
+        got, state = policy.predict(raw, state, start, deterministic=True)
+        law = wrapped._law_actions
+        np.testing.assert_array_equal(got, wrapped.base.combine(law, residual))
+        obs_net, _, done, _ = venv.step(residual)
+        raw, _, done_twin, _ = inner_twin.step(got)
+        np.testing.assert_array_equal(done, done_twin)
+        start = done_twin
+
+
+def test_the_preset_fields_round_trip_through_config_json() -> None:
+    p = dataclasses.replace(
+        get_preset("sac-fast"),
+        residual="lqr_kf",
+        residual_scale=0.25,
+        residual_env={"speed_kmh": 60},
+    )
+    from roadenv.training.presets import preset_to_dict
+
+    back = preset_from_dict("sac", preset_to_dict(p))
+    assert back == p
+    with pytest.raises(ValueError, match="residual_env"):
+        preset_from_dict("sac", {**preset_to_dict(p), "residual_env": [1]})
