@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from agents.base import LayoutSource, resolve_layout
-from agents.residual import RESIDUAL_CHANNELS, ResidualBase
+from agents.residual import ResidualBase
 from roadenv.envs.config import make_config, merge_env_kwargs
 from roadenv.envs.observation import layout_options, observation_names
 from roadenv.rundir import (
@@ -134,7 +134,7 @@ class SB3Policy:
     @property
     def network_width(self) -> int:
         """Width of one observation of the network (before the frame stack)."""
-        extra = len(RESIDUAL_CHANNELS) if self.residual is not None else 0
+        extra = len(self.residual.extra_names) if self.residual is not None else 0
         return len(self.observation_names) + extra
 
     def bind(self, env: LayoutSource) -> SB3Policy:
@@ -193,7 +193,7 @@ class SB3Policy:
         st = state if isinstance(state, PolicyState) else PolicyState()
         law, law_state = self.residual.law_actions(observation, st.law, episode_start)
         residual, net_state = self._network_actions(
-            self.normalize(self.residual.augment(observation, law)),
+            self.normalize(self.residual.augment(observation, law, law_state)),
             st.network,
             episode_start,
             deterministic,
@@ -325,7 +325,7 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
     layout = observation_names(make_config(**cfg["env_kwargs"]))
     frame_stack = frame_stack_of(cfg)
     residual = residual_base(cfg)
-    width = len(layout) + (len(RESIDUAL_CHANNELS) if residual is not None else 0)
+    width = len(layout) + (len(residual.extra_names) if residual is not None else 0)
     trained = getattr(getattr(model, "observation_space", None), "shape", None)
     if trained is not None and tuple(trained) != (width * frame_stack,):
         raise RunDirError(
@@ -363,9 +363,9 @@ def residual_base(doc: dict[str, Any]) -> ResidualBase | None:
     spec = residual_of(doc)
     if spec is None:
         return None
-    law, scale, design_env = spec
+    law, scale, design_env, observe = spec
     try:
         config = make_config(**merge_env_kwargs(doc["env_kwargs"], design_env))
-        return ResidualBase(law, config, scale)
+        return ResidualBase(law, config, scale, observe)
     except (TypeError, ValueError) as exc:
         raise RunDirError(f"config.json: residual law {law!r}: {exc}") from exc

@@ -38,10 +38,18 @@ from roadenv.vehicle.params import CORNERS
 RESIDUAL_CHANNELS: tuple[str, ...] = tuple(f"base_action_{c}" for c in CORNERS)
 #: Largest residual scale: a correction of at most +-2 spans the whole action range.
 MAX_RESIDUAL_SCALE = 2.0
+#: What the network sees besides the observation: the law's command, or the command and
+#: the law's state estimate (its Kalman filter's estimate, then its Wk filter's state).
+RESIDUAL_OBSERVE: tuple[str, ...] = ("command", "estimate")
 
 
-def check_residual(law: Any, scale: Any) -> None:
-    """Refuse a residual spec before any work: an unknown law or a scale outside (0, 2]."""
+def check_residual(law: Any, scale: Any, observe: Any = "command") -> None:
+    """Refuse a residual spec before any work: an unknown law, a scale outside (0, 2] or
+    an ``observe`` not in :data:`RESIDUAL_OBSERVE`."""
+    if observe not in RESIDUAL_OBSERVE:
+        raise ValueError(
+            f"residual_observe must be one of {', '.join(RESIDUAL_OBSERVE)}, got {observe!r}"
+        )
     if law is not None:
         if not isinstance(law, str):
             raise ValueError(f"residual must be a law name or None, got {law!r}")
@@ -63,22 +71,43 @@ class ResidualBase:
         design_env: what the law is designed for and bound to (a RideConfig, an env,
             ...: see :func:`agents.base.resolve_layout`); tuned gains as ``make_agent``.
         scale: the residual's reach in action units (``a_law + scale * r``).
+        observe: ``command``: the network sees the observation and the law's command;
+            ``estimate``: also the law's state estimate (a law with a Kalman filter
+            only), the belief a memoryless network cannot form from one observation.
         gains: law parameters over the tuned ones.
     """
 
     def __init__(
-        self, law: str, design_env: LayoutSource, scale: float = 1.0, **gains: Any
+        self,
+        law: str,
+        design_env: LayoutSource,
+        scale: float = 1.0,
+        observe: str = "command",
+        **gains: Any,
     ) -> None:
-        check_residual(law, scale)
+        check_residual(law, scale, observe)
         self.law_name = law
         self.scale = float(scale)
+        self.observe = observe
         self.law = make_agent(law, design_env, **gains)
         self.observation_names: tuple[str, ...] = tuple(self.law.observation_names)
+        names = list(RESIDUAL_CHANNELS)
+        if observe == "estimate":
+            new_state = getattr(self.law, "new_state", None)
+            if new_state is None:
+                raise ValueError(
+                    f"residual_observe='estimate' needs a law with a state estimate "
+                    f"(lqr_kf, preview_lqr_kf), got {law!r}"
+                )
+            st = new_state(1)
+            names += [f"estimate_{i}" for i in range(st.x.shape[1])]
+            names += [f"estimate_wk_{i}" for i in range(st.w.shape[1])]
+        self.extra_names: tuple[str, ...] = tuple(names)
 
     @property
     def network_names(self) -> tuple[str, ...]:
-        """The channels the network observes: the env's, then :data:`RESIDUAL_CHANNELS`."""
-        return (*self.observation_names, *RESIDUAL_CHANNELS)
+        """The channels the network observes: the env's, then :attr:`extra_names`."""
+        return (*self.observation_names, *self.extra_names)
 
     def check_layout(self, env: LayoutSource) -> None:
         """ValueError unless ``env`` has the layout the law was designed on."""
@@ -98,11 +127,19 @@ class ResidualBase:
         )
         return np.asarray(actions, dtype=np.float32), state
 
-    @staticmethod
-    def augment(observation: np.ndarray, law_actions: np.ndarray) -> np.ndarray:
-        """The network's input: the observation with the law's commands appended."""
-        obs = np.asarray(observation, dtype=np.float32)
-        return np.concatenate([obs, np.asarray(law_actions, dtype=np.float32)], axis=-1)
+    def augment(
+        self, observation: np.ndarray, law_actions: np.ndarray, law_state: Any = None
+    ) -> np.ndarray:
+        """The network's input: the observation with the law's commands appended (and,
+        with ``observe='estimate'``, the estimate held in ``law_state``, the state the
+        law returned with those commands)."""
+        parts = [np.asarray(observation, dtype=np.float32), np.asarray(law_actions, np.float32)]
+        if self.observe == "estimate":
+            single = parts[0].ndim == 1
+            x = np.asarray(law_state.x, dtype=np.float32)
+            w = np.asarray(law_state.w, dtype=np.float32)
+            parts += [x[0], w[0]] if single else [x, w]
+        return np.concatenate(parts, axis=-1)
 
     def combine(self, law_actions: np.ndarray, residual: np.ndarray) -> np.ndarray:
         """``clip(a_law + scale * clip(r, -1, 1), -1, 1)`` as float32."""
@@ -111,4 +148,4 @@ class ResidualBase:
         return out.astype(np.float32)
 
     def __repr__(self) -> str:
-        return f"ResidualBase({self.law_name!r}, scale={self.scale:g})"
+        return f"ResidualBase({self.law_name!r}, scale={self.scale:g}, observe={self.observe!r})"

@@ -67,9 +67,10 @@ def frame_stack_of(doc: dict[str, Any]) -> int:
     return value
 
 
-def residual_of(doc: dict[str, Any]) -> tuple[str, float, dict[str, Any]] | None:
-    """(law, scale, design env options) of a residual run, or None (``hyperparameters``'
-    ``residual``, ``residual_scale`` and ``residual_env``; see :mod:`agents.residual`)."""
+def residual_of(doc: dict[str, Any]) -> tuple[str, float, dict[str, Any], str] | None:
+    """(law, scale, design env options, observe) of a residual run, or None
+    (``hyperparameters``' ``residual``, ``residual_scale``, ``residual_env`` and
+    ``residual_observe``; see :mod:`agents.residual`)."""
     hp = doc.get("hyperparameters") or {}
     law = hp.get("residual")
     if law is None:
@@ -86,7 +87,12 @@ def residual_of(doc: dict[str, Any]) -> tuple[str, float, dict[str, Any]] | None
         raise RunDirError(
             f"config.json: hyperparameters.residual_env must be an object, got {design!r}"
         )
-    return law, float(scale), dict(design)
+    observe = hp.get("residual_observe", "command")
+    if not isinstance(observe, str):
+        raise RunDirError(
+            f"config.json: hyperparameters.residual_observe must be a string, got {observe!r}"
+        )
+    return law, float(scale), dict(design), observe
 
 
 # --- RL Baselines3 Zoo runs ------------------------------------------------------------

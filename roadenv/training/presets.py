@@ -38,7 +38,7 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
         raise ValueError(f"frame_stack must be an integer in [1, 64], got {preset.frame_stack!r}")
     if not 0.0 < preset.gamma <= 1.0:
         raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
-    check_residual(preset.residual, preset.residual_scale)
+    check_residual(preset.residual, preset.residual_scale, preset.residual_observe)
     if not isinstance(preset.residual_env, dict):
         raise ValueError(
             f"residual_env must be a dict of RoadRide-v0 options, got {preset.residual_env!r}"
@@ -102,6 +102,7 @@ class PPOPreset:
     residual: str | None = None
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
+    residual_observe: str = "command"  # command | estimate (also the law's Kalman estimate)
 
     @property
     def algo(self) -> str:
@@ -179,6 +180,7 @@ class SACPreset:
     residual: str | None = None
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
+    residual_observe: str = "command"  # command | estimate (also the law's Kalman estimate)
 
     @property
     def algo(self) -> str:

@@ -23,7 +23,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-from agents.residual import RESIDUAL_CHANNELS, ResidualBase
+from agents.residual import ResidualBase
 
 
 class ResidualVecEnv(VecEnvWrapper):
@@ -37,18 +37,18 @@ class ResidualVecEnv(VecEnvWrapper):
     def __init__(self, venv: VecEnv, base: ResidualBase) -> None:
         base.check_layout(venv)
         inner = venv.observation_space
-        width = int(inner.shape[0]) + len(RESIDUAL_CHANNELS)
+        width = int(inner.shape[0]) + len(base.extra_names)
         space = spaces.Box(-np.inf, np.inf, shape=(width,), dtype=np.float32)
         super().__init__(venv, observation_space=space)
         self.base = base
         self._law_state: Any = None
-        self._law_actions = np.zeros((self.num_envs, len(RESIDUAL_CHANNELS)), dtype=np.float32)
+        self._law_actions = np.zeros((self.num_envs, venv.action_space.shape[0]), dtype=np.float32)
 
     def reset(self) -> np.ndarray:
         obs = self.venv.reset()
         start = np.ones(self.num_envs, dtype=bool)
         self._law_actions, self._law_state = self.base.law_actions(obs, None, start)
-        return self.base.augment(obs, self._law_actions)
+        return self.base.augment(obs, self._law_actions, self._law_state)
 
     def step_async(self, actions: np.ndarray) -> None:
         self.venv.step_async(self.base.combine(self._law_actions, actions))
@@ -59,7 +59,7 @@ class ResidualVecEnv(VecEnvWrapper):
         if dones.any():
             self._augment_terminal(obs, dones, infos)
         self._law_actions, self._law_state = self.base.law_actions(obs, self._law_state, dones)
-        return self.base.augment(obs, self._law_actions), rewards, dones, infos
+        return self.base.augment(obs, self._law_actions, self._law_state), rewards, dones, infos
 
     def _augment_terminal(
         self, obs: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]
@@ -70,11 +70,10 @@ class ResidualVecEnv(VecEnvWrapper):
             terminal = infos[i].get("terminal_observation")
             if terminal is not None:
                 last[i] = terminal
-        law, _ = self.base.law_actions(
+        law, state = self.base.law_actions(
             last, copy.deepcopy(self._law_state), np.zeros(self.num_envs, dtype=bool)
         )
+        augmented = self.base.augment(last, law, state)
         for i in np.flatnonzero(dones):
             if infos[i].get("terminal_observation") is not None:
-                infos[i]["terminal_observation"] = self.base.augment(
-                    infos[i]["terminal_observation"], law[i]
-                )
+                infos[i]["terminal_observation"] = augmented[i]
