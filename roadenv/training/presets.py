@@ -280,12 +280,40 @@ class CrossQPreset(SACPreset):
 
 Preset = PPOPreset | SACPreset | TQCPreset | CrossQPreset
 
+#: The observation of the default recipes: what a production car could measure (the
+#: ``sensors`` channels), a front preview sensor (10 points over 3 m) and the rear
+#: wheels' road remembered from it.
+REALISTIC_ENV: dict[str, Any] = {
+    "obs_mode": "sensors",
+    "preview_points": 10,
+    "preview_distance": 3.0,
+    "preview_rear": True,
+}
+
 _PRESET_LIST: tuple[Preset, ...] = (
     PPOPreset(
-        # About 10 minutes on 2 cores (~14,000 steps/s). 32 envs x 512 steps per rollout,
-        # minibatches of 4096; gamma 0.98 (a 0.5 s horizon at 100 Hz: the body modes)
-        # learned faster than 0.99 in our trials; a 128x128 network.
+        # What a production car could run: the sensors, a 10-point front preview over
+        # 3 m and the rear wheels' road remembered from it; the network corrects
+        # preview_lqr_kf (the classical law with the same information) by up to +-0.5.
+        # About 10 minutes on 2 cores. The PPO settings are ppo-full's.
         name="ppo-default",
+        timesteps=6_000_000,
+        n_envs=32,
+        n_steps=512,
+        batch_size=4096,
+        gamma=0.98,
+        net_arch=(128, 128),
+        log_std_init=-1.0,
+        residual="preview_lqr_kf",
+        residual_scale=0.5,
+        env=dict(REALISTIC_ENV),
+    ),
+    PPOPreset(
+        # The recipe of the full-observation policies (models/ppo-full): about 10 minutes
+        # on 2 cores (~14,000 steps/s). 32 envs x 512 steps per rollout, minibatches of
+        # 4096; gamma 0.98 (a 0.5 s horizon at 100 Hz: the body modes) learned faster
+        # than 0.99 in our trials; a 128x128 network.
+        name="ppo-full",
         timesteps=8_000_000,
         n_envs=32,
         n_steps=512,
