@@ -330,7 +330,19 @@ _PRESET_LIST: tuple[Preset, ...] = (
         log_std_init=-1.0,
     ),
     SACPreset(
+        # ppo-default's observation and residual, on SAC: about 10 minutes on 2 cores.
         name="sac-default",
+        timesteps=100_000,
+        n_envs=4,
+        train_freq=1,
+        gradient_steps=1,
+        residual="preview_lqr_kf",
+        residual_scale=0.5,
+        env=dict(REALISTIC_ENV),
+    ),
+    SACPreset(
+        # The recipe of the full-observation policy models/sac (trained 600,000 steps).
+        name="sac-full",
         timesteps=100_000,
         n_envs=4,
         train_freq=1,
