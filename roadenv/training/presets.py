@@ -323,6 +323,26 @@ _PRESET_LIST: tuple[Preset, ...] = (
         log_std_init=-1.0,
     ),
     PPOPreset(
+        # One policy for many roads (models/ppo-general): the realistic observation,
+        # the class drawn from B, C and D, the speed from 40 to 110 km/h and the payload
+        # from 0 to 300 kg each episode; no residual (preview_lqr_kf is designed for
+        # one speed). ppo-full's PPO settings; about 12 minutes on 2 cores.
+        name="ppo-general",
+        timesteps=8_000_000,
+        n_envs=32,
+        n_steps=512,
+        batch_size=4096,
+        gamma=0.98,
+        net_arch=(128, 128),
+        log_std_init=-1.0,
+        env={
+            **REALISTIC_ENV,
+            "road_class": ("B", "C", "D"),
+            "speed_kmh": (40.0, 110.0),
+            "payload_kg": (0.0, 300.0),
+        },
+    ),
+    PPOPreset(
         # A quick look (about 20 s): the old small setting, 16 envs x 256 steps.
         name="ppo-fast",
         timesteps=200_000,
@@ -355,11 +375,27 @@ _PRESET_LIST: tuple[Preset, ...] = (
         learning_starts=2_000,
         net_arch=(64, 64),
     ),
-    TQCPreset(name="tqc-default", timesteps=100_000, n_envs=4),
+    TQCPreset(
+        # sac-default's observation and residual.
+        name="tqc-default",
+        timesteps=100_000,
+        n_envs=4,
+        residual="preview_lqr_kf",
+        residual_scale=0.5,
+        env=dict(REALISTIC_ENV),
+    ),
     TQCPreset(
         name="tqc-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
-    CrossQPreset(name="crossq-default", timesteps=100_000, n_envs=4),
+    CrossQPreset(
+        # sac-default's observation and residual.
+        name="crossq-default",
+        timesteps=100_000,
+        n_envs=4,
+        residual="preview_lqr_kf",
+        residual_scale=0.5,
+        env=dict(REALISTIC_ENV),
+    ),
     CrossQPreset(
         name="crossq-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
