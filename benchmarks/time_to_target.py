@@ -1,0 +1,96 @@
+"""Time to target: env steps and wall time to first reach the issue's targets.
+
+For each group of training runs (one run per seed, as ``train.py --seeds`` writes
+them), the first periodic validation (``validation.csv``) at or below -15 % Wk and at
+most +5 % tyre load against passive on the validation roads, per seed and as the
+median over the seeds. A run that met the targets at its *first* validation is
+marked ``<=``: its true time is at most that (a residual policy starts at its law's
+score), so compare such groups by their validation period, not as measured times.
+
+    python benchmarks/time_to_target.py ppo=runs/ppo-seeds sac=runs/sac-seeds \\
+        [--out docs/time_to_target.md]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from roadenv._io import atomic_write_text
+from roadenv.training.callbacks import read_csv
+from roadenv.training.run import VALIDATION_CSV, time_to_target
+
+
+def seed_runs(path: Path) -> list[Path]:
+    """The run directories of a group: ``path/seed*/`` (sorted), or ``path`` itself."""
+    runs = sorted(p for p in path.glob("seed*") if (p / VALIDATION_CSV).is_file())
+    if runs:
+        return runs
+    if (path / VALIDATION_CSV).is_file():
+        return [path]
+    raise FileNotFoundError(f"no run with a {VALIDATION_CSV} in {str(path)!r} or its seed*/")
+
+
+def group_rows(name: str, path: Path) -> tuple[list[str], str]:
+    """(per-seed table rows, the group's median row) in markdown."""
+    rows, steps, walls, bound = [], [], [], False
+    for run in seed_runs(path):
+        val = read_csv(run / VALIDATION_CSV)
+        hit = time_to_target(run)
+        if hit is None:
+            last = int(val["timesteps"][-1]) if val else 0
+            rows.append(f"| {name} | {run.name} | not reached in {last:,} | |")
+            steps.append(np.inf)
+            walls.append(np.inf)
+            continue
+        first = bool(val) and hit["timesteps"] == float(val["timesteps"][0])
+        bound |= first
+        mark = "<= " if first else ""
+        rows.append(
+            f"| {name} | {run.name} | {mark}{hit['timesteps']:,.0f} | {mark}{hit['wall_s']:.0f} s |"
+        )
+        steps.append(hit["timesteps"])
+        walls.append(hit["wall_s"])
+    med_steps, med_wall = float(np.median(steps)), float(np.median(walls))
+    mark = "<= " if bound else ""
+    if np.isfinite(med_steps):
+        median = f"| **{name}** | median of {len(steps)} | {mark}{med_steps:,.0f} | {mark}{med_wall:.0f} s |"
+    else:
+        median = f"| **{name}** | median of {len(steps)} | not reached | |"
+    return rows, median
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("groups", nargs="+", metavar="NAME=DIR", help="a group of seed runs")
+    ap.add_argument("--out", type=Path, default=None, help="also write the table here")
+    args = ap.parse_args(argv)
+    pairs = []
+    for item in args.groups:
+        name, sep, path = item.partition("=")
+        if not sep or not name or not path:
+            ap.error(f"groups are NAME=DIR, got {item!r}")
+        pairs.append((name, Path(path)))
+    lines = [
+        "| recipe | run | env steps to target | wall time to target |",
+        "|---|---|---:|---:|",
+    ]
+    try:
+        for name, path in pairs:
+            rows, median = group_rows(name, path)
+            lines += [*rows, median]
+    except FileNotFoundError as exc:
+        print(f"time_to_target: {exc}", file=sys.stderr)
+        return 2
+    text = "\n".join(lines) + "\n"
+    print(text, end="")
+    if args.out is not None:
+        atomic_write_text(args.out, text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
