@@ -9,6 +9,7 @@ Examples::
         --road-class D --speed-kmh 50 --out results/x
     roadenv evaluate --agents all --model models/ppo --road-file scan.crg --speed-kmh 50 \\
         --episodes 50 --out results/scan
+    roadenv evaluate --agents passive,lqr --model ppo=models/ppo-seeds/* --out results/seeds
 
 Conditions: ``--conditions CLASS:KMH,...`` or repeated ``--road-class``/``--speed-kmh``
 (paired in order; a single value of one pairs with every value of the other); default
@@ -22,6 +23,17 @@ each atomically, and prints the markdown tables; ``--objectives`` adds each agen
 MORoadRide-v0 objectives (objectives.md, objectives.csv) and every agent on the
 comfort / tyre-load objective plane (objectives_comfort_vs_tyre.png).
 
+Several runs of one recipe (``train.py --seeds 0,1,2,3,4`` writes ``RUN_DIR/seed<S>``)
+are one agent, a seed group: ``--model [NAME=]PATH [PATH ...]`` takes every path after
+the option (a shell-expanded glob), a quoted glob (expanded here), or a directory that
+holds ``seed*/`` run directories. Paths beside the runs that are not run directories
+(a ``seeds.md``) are skipped; a glob that matches no run is an error. The group's runs
+are sorted by path (numbers in order: seed2 before seed10), whatever form named them;
+the group is named after the directory that holds them unless ``NAME=`` is given. Each
+run drives the same roads; the tables show the interquartile mean over the runs with
+its 95 % bootstrap interval over runs and roads, and the runs one by one
+(:class:`roadenv.evaluation.harness.SeedGroup`). One run is a plain agent, as before.
+
 ``oracle`` among the agents adds the non-causal semi-active optimum on every road
 (:mod:`roadenv.evaluation.oracle`, warm-started from ``--oracle-warm-start``, tuned
 ``lqr`` by default), each agent's ``gap_closed``, and OUT/oracle_actions.npz::
@@ -32,6 +44,10 @@ comfort / tyre-load objective plane (objectives_comfort_vs_tyre.png).
 from __future__ import annotations
 
 import argparse
+import glob
+import os
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -89,10 +105,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--model",
         action="append",
+        nargs="+",
         default=[],
         metavar="[NAME=]PATH",
         help="a trained SB3 policy: run directory or its model.zip (repeatable); named "
-        "after the run directory unless NAME= is given",
+        "after the run directory unless NAME= is given. Several paths, a glob (quoted or "
+        "expanded by the shell) or a directory of seed*/ runs make one agent of the runs "
+        "(a seed group: IQM and 95 %% bootstrap interval over the runs and roads), named "
+        "after the directory that holds them",
     )
     p.add_argument("--episodes", type=int, default=50, help="roads per agent and condition (50)")
     p.add_argument("--seed", type=int, default=0, help="road seed of episode 0 (0); not 1000-1999")
@@ -185,21 +205,151 @@ def agent_names_from_args(text: str) -> list[str]:
     return names
 
 
-def models_from_args(specs: list[str], taken: list[str]) -> list[tuple[str, str]]:
-    """(name, path) of each ``--model [NAME=]PATH``, the paths checked (not loaded yet)."""
+@dataclass(frozen=True)
+class ModelSpec:
+    """One ``--model``: the agent's name and its runs, (run name, path) sorted by path.
+
+    One run is a plain agent; two or more are a seed group
+    (:class:`roadenv.evaluation.harness.SeedGroup`).
+    """
+
+    name: str
+    runs: tuple[tuple[str, str], ...]
+
+    @property
+    def is_group(self) -> bool:
+        return len(self.runs) > 1
+
+
+def _natural_key(path: Path) -> list[Any]:
+    """Sort key of a path with its numbers in order (seed2 before seed10)."""
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", str(path))]
+
+
+def _is_run(path: Path) -> bool:
+    """Whether ``path`` is laid out as a run (a model zip, or a directory with a model, a
+    config.json or rl-zoo3's files); a broken run is one too (its check names the fault)."""
+    from roadenv.rundir import CONFIG_JSON, MODEL_ZIP, RunDirError, find_zoo_run
+
+    if path.is_file():
+        return path.suffix.lower() == ".zip"
+    if not path.is_dir():
+        return False
+    if (path / MODEL_ZIP).is_file() or (path / CONFIG_JSON).is_file():
+        return True
+    try:
+        return find_zoo_run(path) is not None
+    except RunDirError:
+        return True
+
+
+def _seed_runs(path: Path) -> list[Path]:
+    """The ``seed*/`` run directories in ``path`` (as ``train.py --seeds`` writes them)."""
+    if not path.is_dir() or _is_run(path):
+        return []
+    return sorted((d for d in path.glob("seed*") if d.is_dir() and _is_run(d)), key=_natural_key)
+
+
+def _nested_group_error(path: str, pattern: str | None = None) -> ValueError:
+    where = f" (matched by {pattern!r})" if pattern is not None else ""
+    return ValueError(
+        f"--model: {path!r}{where} is a directory of seed runs; give it as a --model of its own"
+    )
+
+
+def expand_model(tokens: list[str]) -> ModelSpec:
+    """The :class:`ModelSpec` of one ``--model [NAME=]PATH [PATH ...]``, every run checked
+    (not loaded yet).
+
+    A path with glob characters is expanded (sorted); several paths, or a glob's matches,
+    keep the runs and skip what is not laid out as a run (a ``seeds.md`` beside them); a
+    lone directory holding ``seed*/`` runs means all of them.
+
+    Raises:
+        ValueError: a glob matching no run, no run at all, a run given twice, a
+            directory of seed runs among other paths, runs in different directories
+            without ``NAME=``; FileNotFoundError / ValueError from the run checks.
+    """
     from agents.policy import check_policy_path, resolve_run
 
-    out: list[tuple[str, str]] = []
-    for spec in specs:
-        name, sep, path = spec.partition("=")
-        if not sep:
-            name, path = "", spec
+    if not tokens:
+        raise ValueError("--model needs a path")
+    name, sep, first = tokens[0].partition("=")
+    if not sep:
+        name, first = "", tokens[0]
+    if not first:
+        raise ValueError(f"--model {tokens[0]!r}: give a path after NAME=")
+    paths = [first, *tokens[1:]]
+    several = len(paths) > 1
+    found: list[Path] = []
+    seed_parent: Path | None = None
+    expanded = several
+    for text in paths:
+        if glob.has_magic(text):
+            expanded = True
+            matches = [Path(m) for m in sorted(glob.glob(text))]
+            for m in matches:
+                if not _is_run(m) and _seed_runs(m):
+                    raise _nested_group_error(str(m), text)
+            runs = [m for m in matches if _is_run(m)]
+            if not runs:
+                raise ValueError(
+                    f"--model: the pattern {text!r} matches no run directory or model zip"
+                )
+            found += runs
+            continue
+        path = Path(text)
+        if _is_run(path) or not path.exists():
+            found.append(path)  # a missing path fails its check below, naming it
+        elif several:
+            if _seed_runs(path):
+                raise _nested_group_error(text)
+            # not a run (a seeds.md beside the runs of a shell-expanded glob): skipped
+        elif _seed_runs(path):
+            seed_parent = path
+            found += _seed_runs(path)
+        else:
+            found.append(path)  # fails its check below (not a run directory)
+    if not found:
+        raise ValueError(f"--model {' '.join(tokens)}: none of these paths holds a run")
+    runs_by_dir: dict[Path, str] = {}
+    for path in found:
         check_policy_path(path)
-        if not name:
-            name = resolve_run(path)[0].resolve().name
-        if name in taken or name in (n for n, _ in out):
-            raise ValueError(f"agent name {name!r} is given twice; use --model NAME=PATH")
-        out.append((name, path))
+        run_dir = resolve_run(path)[0].resolve()
+        if run_dir in runs_by_dir:
+            raise ValueError(f"--model: the run {str(run_dir)!r} is given twice")
+        runs_by_dir[run_dir] = str(path)
+    dirs = sorted(runs_by_dir, key=_natural_key)
+    if not name:
+        if not expanded and seed_parent is None:
+            name = dirs[0].name  # one plain path, named as before
+        elif seed_parent is not None:
+            name = seed_parent.resolve().name
+        elif len({d.parent for d in dirs}) == 1:
+            name = dirs[0].parent.name
+        else:
+            raise ValueError(
+                f"--model {' '.join(tokens)}: the runs lie in different directories; name "
+                "the agent with --model NAME=PATH ..."
+            )
+    if len(dirs) == 1:
+        return ModelSpec(name, ((dirs[0].name, runs_by_dir[dirs[0]]),))
+    common = Path(os.path.commonpath([str(d) for d in dirs]))
+    run_names = [d.relative_to(common).as_posix() for d in dirs]
+    if len(set(run_names)) < len(run_names) or "." in run_names:
+        run_names = [d.as_posix() for d in dirs]
+    return ModelSpec(name, tuple(zip(run_names, (runs_by_dir[d] for d in dirs), strict=True)))
+
+
+def models_from_args(specs: list[list[str]] | list[str], taken: list[str]) -> list[ModelSpec]:
+    """The :class:`ModelSpec` of each ``--model`` (see :func:`expand_model`), the runs
+    checked (not loaded yet) and the names distinct from ``taken`` and from each other."""
+    out: list[ModelSpec] = []
+    for spec in specs:
+        model = expand_model([spec] if isinstance(spec, str) else list(spec))
+        if model.name in taken or model.name in (m.name for m in out):
+            raise ValueError(f"agent name {model.name!r} is given twice; use --model NAME=PATH")
+        out.append(model)
     return out
 
 
@@ -219,13 +369,19 @@ def run(args: argparse.Namespace) -> int:
         env_options["episode_seconds"] = args.episode_seconds
     from agents import check_agent_name, default_env_options, load_policy, make_agent
     from roadenv.envs.config import make_config
-    from roadenv.evaluation import Oracle, evaluate, save, to_markdown
+    from roadenv.evaluation import Oracle, SeedGroup, evaluate, save, to_markdown
 
     make_config(**env_options)  # a bad option fails here
     warm = str(args.oracle_warm_start)
-    model_names = [n for n, _ in models]
+    model_names = [m.name for m in models]
     if ORACLE in names and warm not in model_names:
         check_agent_name(warm)
+    for m in models:
+        if ORACLE in names and m.name == warm and m.is_group:
+            raise ValueError(
+                f"--oracle-warm-start {warm!r} is a seed group of {len(m.runs)} runs; start "
+                "the oracle from a law or a --model of one run"
+            )
     if isinstance(args.oracle_maxiter, bool) or args.oracle_maxiter < 1:
         raise ValueError(f"--oracle-maxiter must be an integer >= 1, got {args.oracle_maxiter}")
     # Each law is bound to the layout its channels come in (the harness re-binds it to
@@ -235,8 +391,13 @@ def run(args: argparse.Namespace) -> int:
         for name in names
         if name != ORACLE
     }
-    for name, path in models:
-        pool[name] = load_policy(path, name=name)
+    for m in models:
+        if m.is_group:
+            pool[m.name] = SeedGroup(
+                {run: load_policy(path, name=f"{m.name}/{run}") for run, path in m.runs}
+            )
+        else:
+            pool[m.name] = load_policy(m.runs[0][1], name=m.name)
     if ORACLE in names:
         pool[ORACLE] = Oracle(
             warm_start=pool[warm] if warm in model_names else warm,

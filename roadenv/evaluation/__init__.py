@@ -8,6 +8,9 @@
                    conditions=[("C", 70.0), ("B", 100.0)])
     print(to_markdown(res)); save(res, "results/run")
 
+Several training runs of one recipe (one per seed) are one agent as a
+:class:`SeedGroup`: ``evaluate({"ppo": SeedGroup({"seed0": p0, "seed1": p1})}, ...)``.
+
 See :func:`evaluate` and ``docs/baselines.md``.
 """
 
@@ -15,6 +18,7 @@ from roadenv.evaluation.harness import (
     CONDITION_KEYS,
     DEFAULT_CONDITIONS,
     POLICY_ENV_KEYS,
+    SeedGroup,
     bind_agent,
     check_conditions,
     evaluate,
@@ -60,6 +64,7 @@ __all__ = [
     "Oracle",
     "OracleResult",
     "Rollout",
+    "SeedGroup",
     "bind_agent",
     "body_acc_psd",
     "check_conditions",

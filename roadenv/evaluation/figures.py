@@ -36,8 +36,10 @@ def plot_metrics_vs_passive(
     """Grouped bars: change of each metric against passive [%], one panel per condition.
 
     Error bars are the 95 % confidence interval of the agent's mean divided by the
-    passive mean. ``mean_reward`` is shown as the change of the cost (minus the
-    reward), so that lower is better for every bar.
+    passive mean (a seed group: the bootstrap interval over its runs and the roads,
+    :meth:`~roadenv.evaluation.results.ConditionResult.mean_ci95`). ``mean_reward`` is
+    shown as the change of the cost (minus the reward), so that lower is better for
+    every bar.
     """
     names = list(metrics) if metrics is not None else list(BAR_METRICS)
     agents = [a for a in result.agents if a != result.reference]
@@ -61,16 +63,20 @@ def plot_metrics_vs_passive(
                     hi.append(0.0)
                     continue
                 v = sign * st.vs_passive_pct
-                half = 100.0 * (st.ci95[1] - st.ci95[0]) / 2.0 / abs(r)
+                ci_lo, ci_hi = cond.mean_ci95(agent, m)
+                below = 100.0 * (st.mean - ci_lo) / abs(r)
+                above = 100.0 * (ci_hi - st.mean) / abs(r)
+                if sign < 0.0:
+                    below, above = above, below
                 vals.append(v)
-                lo.append(half if np.isfinite(half) else 0.0)
-                hi.append(half if np.isfinite(half) else 0.0)
+                lo.append(below if np.isfinite(below) else 0.0)
+                hi.append(above if np.isfinite(above) else 0.0)
             ax.bar(
                 x + (j - (len(agents) - 1) / 2) * width,
                 vals,
                 width,
                 yerr=[lo, hi],
-                label=agent,
+                label=result.display_name(agent),
                 color=cmap(result.agents.index(agent) % 10),
                 capsize=1.5,
                 error_kw={"linewidth": 0.6},
@@ -90,7 +96,8 @@ def plot_metrics_vs_passive(
 
 
 def plot_psd(result: EvaluationResult) -> Figure:
-    """Welch PSD of the heave acceleration at the c.o.g. per agent, one panel per condition."""
+    """Welch PSD of the heave acceleration at the c.o.g. per agent, one panel per condition
+    (a seed group: the mean of its runs' PSDs)."""
     n_cond = len(result.conditions)
     fig = Figure(figsize=(6.5, 3.4 * n_cond))
     axes = fig.subplots(n_cond, 1, squeeze=False)[:, 0]
@@ -104,7 +111,7 @@ def plot_psd(result: EvaluationResult) -> Figure:
             ax.loglog(
                 f[1:],
                 p[1:],
-                label=agent,
+                label=result.display_name(agent),
                 color="k" if ref else cmap(j % 10),
                 linewidth=1.6 if ref else 1.0,
             )
@@ -162,7 +169,8 @@ def plot_comfort_vs_tyre(result: EvaluationResult, space: str = "relative") -> F
     ``space="relative"``: x the RMS dynamic tyre load (mean of the four corners,
     relative to the static load) against passive [%], y the Wk-weighted RMS body
     acceleration against passive [%]; error bars are the 95 % confidence intervals of
-    the means, relative to the passive mean.
+    the means, relative to the passive mean (a seed group's: the bootstrap interval
+    over its runs and the roads).
 
     ``space="objectives"``: MORoadRide-v0's tyre-load (x) and comfort (y) objectives,
     the reward's terms before their weights, per step (``objective_*`` metrics), with
@@ -192,16 +200,18 @@ def plot_comfort_vs_tyre(result: EvaluationResult, space: str = "relative") -> F
                 scale_x = scale_y = 1.0
             if not (np.isfinite(x) and np.isfinite(y)):
                 continue
-            ex = [[scale_x * (sx.mean - sx.ci95[0])], [scale_x * (sx.ci95[1] - sx.mean)]]
-            ey = [[scale_y * (sy.mean - sy.ci95[0])], [scale_y * (sy.ci95[1] - sy.mean)]]
+            cx, cy = cond.mean_ci95(agent, xm), cond.mean_ci95(agent, ym)
+            ex = [[scale_x * (sx.mean - cx[0])], [scale_x * (cx[1] - sx.mean)]]
+            ey = [[scale_y * (sy.mean - cy[0])], [scale_y * (cy[1] - sy.mean)]]
             is_ref = agent == result.reference
             color = "k" if is_ref else cmap(k % 10)
             marker = _MARKERS[(k // 10) % len(_MARKERS)] if not is_ref else "o"
             ax.errorbar(
                 x, y, xerr=ex, yerr=ey, fmt=marker, ms=5, color=color, capsize=2, lw=0.8,
-                label=agent,
+                label=result.display_name(agent),
             )  # fmt: skip
-            ax.annotate(agent, (x, y), xytext=(4, 4), textcoords="offset points", fontsize=7)
+            ax.annotate(result.display_name(agent), (x, y), xytext=(4, 4),
+                        textcoords="offset points", fontsize=7)  # fmt: skip
             placed.append((float(x), float(y)))
             names.append(agent)
         if relative:
@@ -239,7 +249,9 @@ def plot_reward_per_step(result: EvaluationResult) -> Figure:
     """Mean reward per step of every agent, one panel per condition, higher is better.
 
     One point per agent with the 95 % confidence interval of its mean (passive in
-    black), labelled with its gap closed when the evaluation has an oracle; the oracle
+    black; a seed group at the mean over its runs, with the bootstrap interval over its
+    runs and the roads), labelled with its gap closed when the evaluation has an
+    oracle; the oracle
     (the non-causal semi-active optimum) and the active limit (optimal active control
     on the linear model, when given) are horizontal lines across the panel.
     """
@@ -251,7 +263,8 @@ def plot_reward_per_step(result: EvaluationResult) -> Figure:
     for index, (ax, cond) in enumerate(zip(axes, result.conditions, strict=True)):
         for xi, agent in enumerate(agents):
             st = cond.stats[agent]["mean_reward"]
-            err = [[st.mean - st.ci95[0]], [st.ci95[1] - st.mean]]
+            ci = cond.mean_ci95(agent, "mean_reward")
+            err = [[st.mean - ci[0]], [ci[1] - st.mean]]
             if not np.all(np.isfinite(err)):
                 err = [[0.0], [0.0]]
             ref = agent == result.reference
@@ -268,7 +281,8 @@ def plot_reward_per_step(result: EvaluationResult) -> Figure:
         if cond.active_bound_reward is not None:
             ax.axhline(cond.active_bound_reward, color="tab:red", linestyle=":", linewidth=1.4,
                        label=f"active limit: {cond.active_bound_reward:.3f}")  # fmt: skip
-        ax.set_xticks(np.arange(len(agents)), agents, rotation=30, ha="right", fontsize=8)
+        ax.set_xticks(np.arange(len(agents)), [result.display_name(a) for a in agents],
+                      rotation=30, ha="right", fontsize=8)  # fmt: skip
         ax.set_xlim(-0.6, len(agents) - 0.2)
         ax.set_ylabel("mean reward per step")
         title = f"Reward per step, road class {cond.road_class}, {cond.speed_kmh:g} km/h"

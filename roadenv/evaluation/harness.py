@@ -11,23 +11,36 @@ The oracle (:class:`roadenv.evaluation.oracle.Oracle`, the non-causal semi-activ
 optimum) is an agent of its own kind: it is solved on every road of a condition, then
 its commands are replayed through the same vector env as the other agents drive, so
 its metrics are the env's own.
+
+A :class:`SeedGroup` (several training runs of one recipe, one per seed) is one agent
+too: each run drives the condition's roads as a plain agent would, and the group's
+per-episode values are the mean over its runs on each road, so its change against
+passive, its paired test and its gap closed are those of a plain agent. Over the runs
+it also gets, per metric, the mean and the interquartile mean of the per-run means and
+their bootstrap intervals (:func:`roadenv.evaluation.aggregate.aggregate_seeds`). As
+every run drives the same roads (a crossed design), each bootstrap resample draws the
+runs and one set of roads shared by all of them (``road_resampling="shared"``): the
+road-to-road spread is common to every run and does not shrink with more runs.
 """
 
 from __future__ import annotations
 
 import warnings
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from agents import make_agent
+from roadenv._validation import check_positive_int
 from roadenv.envs.config import RideConfig, make_config
 from roadenv.envs.core import measured_road
 from roadenv.envs.observation import LAYOUT_OPTIONS, observation_names
+from roadenv.evaluation.aggregate import SeedAggregate, aggregate_seeds
 from roadenv.evaluation.oracle import Oracle, ReplayPolicy
 from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult, is_road_file
-from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
+from roadenv.evaluation.rollout import METRICS, body_acc_psd, env_for, rollout
 from roadenv.evaluation.seeds import check_evaluation_seeds
 from roadenv.evaluation.stats import summarize
 
@@ -38,6 +51,48 @@ POLICY_ENV_KEYS: tuple[str, ...] = LAYOUT_OPTIONS
 CONDITION_KEYS: tuple[str, ...] = ("road_class", "speed_kmh", "road_file")
 #: The paper's condition (seed paper section 7): ISO class C at 70 km/h.
 DEFAULT_CONDITIONS: tuple[tuple[str, float], ...] = (("C", 70.0),)
+#: Bootstrap resamples of a seed group's intervals (``evaluate(seed_resamples=...)``).
+SEED_RESAMPLES = 10_000
+#: How a seed group's bootstrap draws roads: every run drove the same roads, so one draw
+#: of roads per resample is shared by all runs (see the module docstring).
+SEED_ROAD_RESAMPLING = "shared"
+#: Seed of the bootstrap's Generator (the same resampled runs and roads for every metric).
+SEED_BOOTSTRAP_SEED = 0
+
+
+@dataclass(frozen=True, eq=False)
+class SeedGroup:
+    """Several training runs of one recipe (one per seed), evaluated as one agent.
+
+    Attributes:
+        runs: run name -> policy (e.g. :func:`agents.load_policy` of each run
+            directory), at least two; each is bound to every condition's env on its
+            own, so the runs may differ in layout (a frame stack, a residual policy).
+
+    Raises:
+        ValueError: fewer than two runs, an empty run name, or a run without
+            ``predict`` (a group, an oracle).
+    """
+
+    runs: Mapping[str, Any]
+
+    def __post_init__(self) -> None:
+        runs = dict(self.runs)
+        if len(runs) < 2:
+            raise ValueError(
+                f"a seed group needs at least two runs, got {len(runs)}; evaluate one run "
+                "as a plain agent"
+            )
+        for name, policy in runs.items():
+            if not isinstance(name, str) or not name:
+                raise ValueError(
+                    f"run names of a seed group must be non-empty strings, got {name!r}"
+                )
+            if isinstance(policy, (SeedGroup, Oracle)) or not callable(
+                getattr(policy, "predict", None)
+            ):
+                raise ValueError(f"run {name!r} of a seed group has no predict(observation, ...)")
+        object.__setattr__(self, "runs", runs)
 
 
 def parse_conditions(text: str) -> list[tuple[str, float]]:
@@ -138,12 +193,78 @@ REPLAY_RTOL = 1e-9
 
 
 def _agent_record(agent: Any) -> dict[str, Any]:
+    if isinstance(agent, SeedGroup):
+        return {
+            "class": type(agent).__name__,
+            "runs": {
+                run: {
+                    **_agent_record(policy),
+                    **({"path": str(policy.path)} if getattr(policy, "path", None) else {}),
+                }
+                for run, policy in agent.runs.items()
+            },
+        }
     gains = agent.gains() if hasattr(agent, "gains") else {}
     return {
         "class": type(agent).__name__,
         "gains": gains,
         "env_options": dict(getattr(agent, "env_options", {}) or {}),
     }
+
+
+def _drivers(name: str, agent: Any) -> list[tuple[str | None, str, Any]]:
+    """(run, label, policy) of each policy that drives for agent ``name``: the agent
+    itself (run None), or each run of a seed group (labelled ``name/run``)."""
+    if isinstance(agent, SeedGroup):
+        return [(run, f"{name}/{run}", policy) for run, policy in agent.runs.items()]
+    return [(None, name, agent)]
+
+
+def seed_group_values(runs: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """A seed group's per-episode values: metric -> the mean over its runs on each road.
+
+    ``runs``: run -> metric -> (episodes,) values, every run on the same roads.
+    """
+    first = next(iter(runs.values()))
+    return {m: np.mean([per[m] for per in runs.values()], axis=0) for m in first}
+
+
+def seed_group_stats(
+    runs: Mapping[str, Mapping[str, np.ndarray]], n_resamples: int = SEED_RESAMPLES
+) -> dict[str, SeedAggregate | None]:
+    """A seed group's aggregation over its runs: metric -> :class:`SeedAggregate`.
+
+    Per metric, the (runs, roads) values go to
+    :func:`~roadenv.evaluation.aggregate.aggregate_seeds`: the mean and the IQM over runs
+    of each run's mean over the roads, with percentile bootstrap intervals that draw
+    the runs and one set of roads for all of them (:data:`SEED_ROAD_RESAMPLING`), seeded
+    with :data:`SEED_BOOTSTRAP_SEED`. None for a metric with a non-finite value.
+    """
+    first = next(iter(runs.values()))
+    out: dict[str, SeedAggregate | None] = {}
+    for m in first:
+        values = np.stack([per[m] for per in runs.values()])
+        out[m] = (
+            aggregate_seeds(
+                values,
+                n_resamples=n_resamples,
+                road_resampling=SEED_ROAD_RESAMPLING,
+                seed=SEED_BOOTSTRAP_SEED,
+            )
+            if np.all(np.isfinite(values))
+            else None
+        )
+    return out
+
+
+def _mean_psd(
+    psds: Sequence[tuple[np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The mean PSD of a group's runs; None if their frequency grids differ (control rates)."""
+    f0 = psds[0][0]
+    if any(f.shape != f0.shape or not np.array_equal(f, f0) for f, _ in psds):
+        return None
+    return f0, np.mean([p for _, p in psds], axis=0)
 
 
 def _env_kwargs(
@@ -166,6 +287,7 @@ def evaluate(
     progress: bool = True,
     psd: bool = True,
     active_bound: ActiveBound | None = None,
+    seed_resamples: int = SEED_RESAMPLES,
 ) -> EvaluationResult:
     """Drive every agent over the same ``episodes`` roads in each condition.
 
@@ -177,7 +299,11 @@ def evaluate(
             its ``bind`` (so a law follows the env's car and reward), and an agent
             that cannot read the env's layout is refused before any episode runs.
             Nominal passive dampers are added as ``"passive"`` if absent: every
-            statistic is against them.
+            statistic is against them. A :class:`SeedGroup` is one agent of several
+            runs: each run drives the same roads (bound on its own), and the group's
+            values are the mean over its runs on each road; its per-run values and
+            their aggregation over runs are in ``ConditionResult.seed_runs`` and
+            ``seed_stats``.
         episodes: roads per agent and condition (all run at once in one vector env).
         seed: road seed of episode 0; episode i uses seed + i. Must not overlap the
             tuning seeds (1000..1999, :mod:`roadenv.evaluation.seeds`).
@@ -191,12 +317,15 @@ def evaluate(
             :data:`POLICY_ENV_KEYS` (its observation layout and control rate).
             An :class:`~roadenv.evaluation.oracle.Oracle` among the agents (at most one)
             is solved on every road, its commands replayed; every agent then gets its
-            ``gap_closed`` (:meth:`ConditionResult.gap_closed`).
-        progress: show a tqdm bar over agents x conditions (and one over the oracle's
-            roads).
-        psd: keep the heave-acceleration PSD of each agent (for the figure).
+            ``gap_closed`` (:meth:`ConditionResult.gap_closed`). The oracle is solved
+            once per condition, whatever seed groups there are.
+        progress: show a tqdm bar over the drives (agents and runs) x conditions (and
+            one over the oracle's roads).
+        psd: keep the heave-acceleration PSD of each agent (for the figure; a seed
+            group's is the mean over its runs).
         active_bound: the active limit per condition (:data:`ActiveBound`), stored as
             ``ConditionResult.active_bound_reward``; None leaves it unset.
+        seed_resamples: bootstrap resamples of a seed group's intervals.
 
     Raises:
         ValueError: bad episodes/seed/conditions/options, an agent without predict, or
@@ -204,6 +333,7 @@ def evaluate(
             any episode runs.
     """
     check_evaluation_seeds(seed, episodes)
+    seed_resamples = check_positive_int("seed_resamples", seed_resamples)
     conds = check_conditions(conditions)
     base = dict(env_options or {})
     clash = sorted(set(base) & set(CONDITION_KEYS))
@@ -214,70 +344,89 @@ def evaluate(
         # Nominal passive dampers of the evaluated car (its c_min/c_max map the action).
         pool[REFERENCE] = make_agent(REFERENCE, make_config(**base))
     for name, agent in agents.items():
-        if not isinstance(agent, Oracle) and not callable(getattr(agent, "predict", None)):
+        if not isinstance(agent, (Oracle, SeedGroup)) and not callable(
+            getattr(agent, "predict", None)
+        ):
             raise ValueError(f"agent {name!r} has no predict(observation, ...) method")
         pool[str(name)] = agent
     oracles = [n for n, a in pool.items() if isinstance(a, Oracle)]
     if len(oracles) > 1:
         raise ValueError(f"at most one oracle per evaluation, got {', '.join(oracles)}")
+    if REFERENCE in pool and isinstance(pool[REFERENCE], SeedGroup):
+        raise ValueError(f"the reference {REFERENCE!r} must be one agent, not a seed group")
     if active_bound is not None and not callable(active_bound):
         raise ValueError("active_bound must be a function (road_class, speed_kmh, config)")
     order = [REFERENCE] + [n for n in pool if n != REFERENCE]
+    drivers = {name: _drivers(name, pool[name]) for name in order}
     # Validate every env configuration and binding before running anything; the agents
     # bound here (to the config of the env they will drive) are the ones that run.
-    bound: dict[tuple[str, float, str], Any] = {}
+    bound: dict[tuple[str, float, str, str | None], Any] = {}
     for cls, v in conds:
         shared = make_config(**base, **road_options(cls), speed_kmh=v)
         if shared.road_file is not None:
             measured_road(shared)  # the file, and the obstacles on it
         for name in order:
-            try:
-                cfg = make_config(**_env_kwargs(base, name, pool[name], cls, v))
-            except TypeError as exc:
-                raise ValueError(f"agent {name!r}: {exc}") from exc
-            if isinstance(pool[name], Oracle):
+            for run, label, policy in drivers[name]:
                 try:
-                    pool[name].check(cfg)
-                except (TypeError, ValueError) as exc:
-                    raise ValueError(f"agent {name!r}: {exc}") from exc
-            else:
-                bound[cls, v, name] = bind_agent(name, pool[name], cfg)
+                    cfg = make_config(**_env_kwargs(base, label, policy, cls, v))
+                except TypeError as exc:
+                    raise ValueError(f"agent {label!r}: {exc}") from exc
+                if isinstance(policy, Oracle):
+                    try:
+                        policy.check(cfg)
+                    except (TypeError, ValueError) as exc:
+                        raise ValueError(f"agent {label!r}: {exc}") from exc
+                else:
+                    bound[cls, v, name, run] = bind_agent(label, policy, cfg)
 
     from tqdm.auto import tqdm
 
     results: list[ConditionResult] = []
-    bar = tqdm(total=len(conds) * len(order), disable=not progress, unit="agent", desc="evaluate")
+    n_drives = sum(len(d) for d in drivers.values())
+    bar = tqdm(total=len(conds) * n_drives, disable=not progress, unit="agent", desc="evaluate")
     try:
         for cls, v in conds:
             cres = ConditionResult(road_class=cls, speed_kmh=v)
             envs: dict[str, Any] = {}
             digests: set[str] = set()
-            rolls: dict[str, Rollout] = {}
             for name in order:
-                bar.set_postfix_str(f"{cls} {v:g} km/h: {name}")
-                kwargs = _env_kwargs(base, name, pool[name], cls, v)
-                key = repr(sorted(kwargs.items()))
-                if key not in envs:
-                    envs[key] = env_for(episodes, kwargs)
-                if isinstance(pool[name], Oracle):
-                    cres.oracle = pool[name].solve(
-                        make_config(**kwargs),
-                        range(seed, seed + episodes),
-                        progress=progress,
-                        desc=f"{name} {cls} {v:g} km/h",
-                    )
-                    agent = ReplayPolicy(np.stack([o.actions for o in cres.oracle]))
-                else:
-                    agent = bound[cls, v, name]
-                r = rollout(agent, envs[key], seed, record=psd)
-                if isinstance(pool[name], Oracle):
-                    _check_replay(name, cres, r.metrics["mean_reward"])
-                rolls[name] = r
-                digests.add(r.road_digest)
-                cres.per_episode[name] = r.metrics
-                if psd:
-                    cres.psd[name] = body_acc_psd(r)
-                bar.update(1)
+                runs: dict[str, dict[str, np.ndarray]] = {}
+                psds: list[tuple[np.ndarray, np.ndarray]] = []
+                for run, label, policy in drivers[name]:
+                    bar.set_postfix_str(f"{cls} {v:g} km/h: {label}")
+                    kwargs = _env_kwargs(base, label, policy, cls, v)
+                    key = repr(sorted(kwargs.items()))
+                    if key not in envs:
+                        envs[key] = env_for(episodes, kwargs)
+                    if isinstance(policy, Oracle):
+                        cres.oracle = policy.solve(
+                            make_config(**kwargs),
+                            range(seed, seed + episodes),
+                            progress=progress,
+                            desc=f"{name} {cls} {v:g} km/h",
+                        )
+                        agent = ReplayPolicy(np.stack([o.actions for o in cres.oracle]))
+                    else:
+                        agent = bound[cls, v, name, run]
+                    r = rollout(agent, envs[key], seed, record=psd)
+                    if isinstance(policy, Oracle):
+                        _check_replay(name, cres, r.metrics["mean_reward"])
+                    digests.add(r.road_digest)
+                    if run is None:
+                        cres.per_episode[name] = r.metrics
+                        if psd:
+                            cres.psd[name] = body_acc_psd(r)
+                    else:
+                        runs[run] = r.metrics
+                        if psd:
+                            psds.append(body_acc_psd(r))
+                    bar.update(1)
+                if runs:
+                    cres.seed_runs[name] = runs
+                    cres.per_episode[name] = seed_group_values(runs)
+                    mean_psd = _mean_psd(psds) if psds else None
+                    if mean_psd is not None:
+                        cres.psd[name] = mean_psd
             for env in envs.values():
                 env.close()
             cres.roads_match = len(digests) == 1
@@ -295,6 +444,8 @@ def evaluate(
                 cres.stats[name] = {
                     m: summarize(per[m], None if name == REFERENCE else ref[m]) for m in METRICS
                 }
+            for name, runs in cres.seed_runs.items():
+                cres.seed_stats[name] = seed_group_stats(runs, seed_resamples)
             if active_bound is not None and not is_road_file(cls):  # an ISO spectrum's limit
                 cres.active_bound_reward = float(
                     active_bound(cls, v, make_config(**base, road_class=cls, speed_kmh=v))
@@ -310,6 +461,9 @@ def evaluate(
         env_options=base,
         agent_info={name: _agent_record(pool[name]) for name in order},
         oracle=oracles[0] if oracles else None,
+        seed_groups={
+            name: tuple(agent.runs) for name, agent in pool.items() if isinstance(agent, SeedGroup)
+        },
     )
 
 

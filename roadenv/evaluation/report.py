@@ -15,6 +15,23 @@ JSON layout::
                                         "gap_closed": G or null}}}],
      "summary": {AGENT: {"C 70 km/h": {"body_acc_weighted_rms_vs_passive_pct", "mean_reward"}}}}
 
+A seed group (several training runs evaluated as one agent,
+:class:`~roadenv.evaluation.harness.SeedGroup`) has its metrics on the mean over its
+runs on each road, and, under the agent in each condition, the aggregation over runs
+(:func:`roadenv.evaluation.aggregate.aggregate_seeds`)::
+
+    "seeds": S, "iqm": {METRIC: IQM}, "ci95_seeds": {METRIC: [lo, hi]},
+    "ci95_seeds_mean": {METRIC: [lo, hi]}, "per_seed": {RUN: {METRIC: mean}},
+    "seed_bootstrap": {"confidence", "n_resamples", "road_resampling", "iqm_convention",
+                       "bootstrap_seed"}
+
+``iqm`` is the interquartile mean over runs of each run's mean over the roads,
+``ci95_seeds`` its 95 % bootstrap interval (runs and roads resampled), and
+``ci95_seeds_mean`` the same interval of the mean over runs. In ``results.csv`` the
+evaluation's rows then have the columns ``seeds, iqm, iqm_ci95_lo, iqm_ci95_hi``
+(empty for a plain agent), and ``episodes.csv`` has one row per run and road of the
+group, with a last column ``run``. Without a seed group every file is as before.
+
 ``gap_closed`` is ``(R_agent - R_passive) / (R_oracle - R_passive)``, R the mean reward
 per step (null without an oracle); ``active_bound_reward`` the active limit (null when
 no function for it was given to ``evaluate``). With an oracle, :func:`save` also writes
@@ -32,7 +49,10 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from roadenv._io import atomic_path, atomic_write_text
+from roadenv.evaluation.aggregate import SeedAggregate
 from roadenv.evaluation.figures import (
     pareto_front,
     plot_comfort_vs_tyre,
@@ -59,6 +79,16 @@ TABLE_COLUMNS: dict[str, tuple[str, float]] = {
     "mean_reward": ("reward/step", 1.0),
     "terminated": ("terminated", 1.0),
 }
+#: How a seed group's intervals were computed (``seed_bootstrap`` in results.json).
+SEED_BOOTSTRAP_KEYS = (
+    "confidence",
+    "n_resamples",
+    "road_resampling",
+    "iqm_convention",
+    "bootstrap_seed",
+)
+#: Columns results.csv gains when the evaluation has a seed group (empty for plain agents).
+SEED_CSV_COLUMNS = ("seeds", "iqm", "iqm_ci95_lo", "iqm_ci95_hi")
 #: Significance level marked in the tables.
 ALPHA = 0.05
 #: Files :func:`save` writes (figures only with ``plots=True``).
@@ -129,6 +159,32 @@ def oracle_record(result: EvaluationResult, c: ConditionResult) -> dict[str, Any
     }
 
 
+def seed_group_record(c: ConditionResult, name: str) -> dict[str, Any]:
+    """The aggregation over the runs of seed group ``name`` in condition ``c`` (for JSON)."""
+    aggs = c.seed_stats[name]
+    done = [a for a in aggs.values() if a is not None]
+    record: dict[str, Any] = {
+        "seeds": len(c.seed_runs[name]),
+        "iqm": {m: None if a is None else _f(a.iqm) for m, a in aggs.items()},
+        "ci95_seeds": {
+            m: [None, None] if a is None else [_f(a.ci95_iqm[0]), _f(a.ci95_iqm[1])]
+            for m, a in aggs.items()
+        },
+        "ci95_seeds_mean": {
+            m: [None, None] if a is None else [_f(a.ci95_mean[0]), _f(a.ci95_mean[1])]
+            for m, a in aggs.items()
+        },
+        "per_seed": {
+            run: {m: _f(float(np.mean(v))) for m, v in per.items()}
+            for run, per in c.seed_runs[name].items()
+        },
+    }
+    if done:
+        how = done[0].to_dict()
+        record["seed_bootstrap"] = {k: how[k] for k in SEED_BOOTSTRAP_KEYS}
+    return record
+
+
 def to_dict(result: EvaluationResult) -> dict[str, Any]:
     """The JSON document (see the module docstring)."""
     return {
@@ -150,6 +206,7 @@ def to_dict(result: EvaluationResult) -> dict[str, Any]:
                     name: {
                         **{m: st.to_dict() for m, st in c.stats[name].items()},
                         "gap_closed": _f(result.gap_closed(i, name)),
+                        **(seed_group_record(c, name) if name in c.seed_runs else {}),
                     }
                     for name in result.agents
                 },
@@ -174,8 +231,15 @@ def _num(x: float) -> str:
     return f"{x:.3g}" if abs(x) < 1 else f"{x:.3f}".rstrip("0").rstrip(".")
 
 
-def _cell(result: EvaluationResult, st: Any, scale: float, is_ref: bool) -> str:
-    text = _num(st.mean * scale)
+def _interval(value: float, ci: tuple[float, float], scale: float) -> str:
+    """``value [lo, hi]`` in display units."""
+    return f"{_num(value * scale)} [{_num(ci[0] * scale)}, {_num(ci[1] * scale)}]"
+
+
+def _cell(st: Any, scale: float, is_ref: bool, agg: SeedAggregate | None = None) -> str:
+    """A table cell: the mean (a seed group: the IQM over runs [95 % CI]) and the change
+    against passive with its significance mark."""
+    text = _num(st.mean * scale) if agg is None else _interval(agg.iqm, agg.ci95_iqm, scale)
     if is_ref or not math.isfinite(st.vs_passive_pct):
         return text
     star = "*" if st.p_value is not None and st.p_value < ALPHA else ""
@@ -198,18 +262,56 @@ def condition_markdown(result: EvaluationResult, index: int) -> str:
         "|---|" + "---:|" * len(headers),
     ]
     for name in result.agents:
+        aggs = c.seed_stats.get(name, {})
         cells = [
-            _cell(result, c.stats[name][m], scale, name == result.reference)
+            _cell(c.stats[name][m], scale, name == result.reference, aggs.get(m))
             for m, (_, scale) in TABLE_COLUMNS.items()
         ]
         if gap:
             g = result.gap_closed(index, name)
             cells.append("-" if g is None or not math.isfinite(g) else f"{g:.3f}")
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append(f"| {result.display_name(name)} | " + " | ".join(cells) + " |")
     lines += ["", _bounds_markdown(result, c)]
     if not c.roads_match:
         lines += ["", "Warning: the agents did not all drive the same roads."]
+    for name in c.seed_runs:
+        lines += ["", seed_group_markdown(result, c, name)]
     return "\n".join(lines) + "\n"
+
+
+def seed_group_markdown(result: EvaluationResult, c: ConditionResult, name: str) -> str:
+    """What a seed group's row shows, and the table of its runs in condition ``c``."""
+    runs = c.seed_runs[name]
+    aggs = c.seed_stats[name]
+    done = [a for a in aggs.values() if a is not None]
+    how = (
+        f"{done[0].n_resamples} resamples of the runs and of one set of roads shared by all runs"
+        if done
+        else "not computed"
+    )
+    lines = [
+        f"{result.display_name(name)}: {len(runs)} training runs as one agent, each on the "
+        f"same roads. Its row shows, per metric, the interquartile mean (IQM) over the runs "
+        f"of each run's mean over the roads, with its 95 % bootstrap interval [lo, hi] "
+        f"({how}); the change against passive and the test are those of the mean over the "
+        "runs on each road (as are the gap closed and the figures). Per run:",
+        "",
+        "| run | " + " | ".join(h for h, _ in TABLE_COLUMNS.values()) + " |",
+        "|---|" + "---:|" * len(TABLE_COLUMNS),
+    ]
+    for run, per in runs.items():
+        cells = [_num(float(np.mean(per[m])) * scale) for m, (_, scale) in TABLE_COLUMNS.items()]
+        lines.append(f"| {run} | " + " | ".join(cells) + " |")
+    for label, value, ci in (
+        ("mean [95 % CI]", "mean", "ci95_mean"),
+        ("IQM [95 % CI]", "iqm", "ci95_iqm"),
+    ):
+        cells = []
+        for m, (_, scale) in TABLE_COLUMNS.items():
+            a = aggs[m]
+            cells.append("-" if a is None else _interval(getattr(a, value), getattr(a, ci), scale))
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
 
 
 def _bounds_markdown(result: EvaluationResult, c: ConditionResult) -> str:
@@ -247,7 +349,7 @@ def summary_markdown(result: EvaluationResult) -> str:
             pct = s["body_acc_weighted_rms"].vs_passive_pct
             pct_txt = "0 (ref.)" if name == result.reference else f"{pct:+.1f} %"
             cells.append(f"{pct_txt} / {s['mean_reward'].mean:.3f}")
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append(f"| {result.display_name(name)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -276,6 +378,7 @@ def to_csv(result: EvaluationResult) -> str:
             "vs_passive_pct",
             "p_value",
             "episodes",
+            *(SEED_CSV_COLUMNS if result.seed_groups else ()),
         ]
     )
 
@@ -285,44 +388,66 @@ def to_csv(result: EvaluationResult) -> str:
     for c in result.conditions:
         for name in result.agents:
             for m, st in c.stats[name].items():
-                w.writerow(
-                    [
-                        c.road_class,
-                        f"{c.speed_kmh:g}",
-                        name,
-                        m,
-                        METRICS[m][0],
-                        g(st.mean),
-                        g(st.ci95[0]),
-                        g(st.ci95[1]),
-                        g(st.vs_passive_pct),
-                        g(st.p_value),
-                        result.episodes,
-                    ]
-                )
+                row: list[Any] = [
+                    c.road_class,
+                    f"{c.speed_kmh:g}",
+                    name,
+                    m,
+                    METRICS[m][0],
+                    g(st.mean),
+                    g(st.ci95[0]),
+                    g(st.ci95[1]),
+                    g(st.vs_passive_pct),
+                    g(st.p_value),
+                    result.episodes,
+                ]
+                if result.seed_groups:
+                    agg = c.seed_stats.get(name, {}).get(m)
+                    row.append(len(c.seed_runs[name]) if name in c.seed_runs else "")
+                    if agg is None:
+                        row += ["", "", ""]
+                    else:
+                        row += [g(agg.iqm), g(agg.ci95_iqm[0]), g(agg.ci95_iqm[1])]
+                w.writerow(row)
     return buf.getvalue()
 
 
 def episodes_csv(result: EvaluationResult) -> str:
-    """Per-episode values: one row per condition, agent and episode (road seed)."""
+    """Per-episode values: one row per condition, agent and episode (road seed); a seed
+    group has one row per run and episode, the run named in a last column ``run``."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     names = list(METRICS)
-    w.writerow(["road_class", "speed_kmh", "agent", "episode", "seed", *names])
+    groups = bool(result.seed_groups)
+    w.writerow(
+        [
+            "road_class",
+            "speed_kmh",
+            "agent",
+            "episode",
+            "seed",
+            *names,
+            *(["run"] if groups else []),
+        ]
+    )
     for c in result.conditions:
         for agent in result.agents:
-            per = c.per_episode[agent]
-            for i in range(result.episodes):
-                w.writerow(
-                    [
-                        c.road_class,
-                        f"{c.speed_kmh:g}",
-                        agent,
-                        i,
-                        result.seed + i,
-                        *(repr(float(per[m][i])) for m in names),
-                    ]
-                )
+            drives = (
+                c.seed_runs[agent].items() if agent in c.seed_runs else [("", c.per_episode[agent])]
+            )
+            for run, per in drives:
+                for i in range(result.episodes):
+                    w.writerow(
+                        [
+                            c.road_class,
+                            f"{c.speed_kmh:g}",
+                            agent,
+                            i,
+                            result.seed + i,
+                            *(repr(float(per[m][i])) for m in names),
+                            *([run] if groups else []),
+                        ]
+                    )
     return buf.getvalue()
 
 
@@ -354,7 +479,11 @@ def objectives_markdown(result: EvaluationResult) -> str:
                 st = c.stats[name][m]
                 half = (st.ci95[1] - st.ci95[0]) / 2.0
                 cells.append(_num(st.mean) + (f" +- {_num(half)}" if math.isfinite(half) else ""))
-            lines.append(f"| {name} | " + " | ".join(cells) + f" | {'yes' if k in front else ''} |")
+            lines.append(
+                f"| {result.display_name(name)} | "
+                + " | ".join(cells)
+                + f" | {'yes' if k in front else ''} |"
+            )
         parts.append("\n".join(lines) + "\n")
     return "\n".join(parts)
 

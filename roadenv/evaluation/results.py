@@ -6,6 +6,7 @@ writes it out (tables, CSV, JSON, figures).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -16,6 +17,7 @@ from roadenv.evaluation.stats import MetricStats, gap_closed
 from roadenv.road.io import ROAD_EXTENSIONS
 
 if TYPE_CHECKING:
+    from roadenv.evaluation.aggregate import SeedAggregate
     from roadenv.evaluation.oracle import OracleResult
 
 #: Name of the reference agent (nominal passive dampers).
@@ -34,8 +36,16 @@ class ConditionResult:
     Attributes:
         road_class, speed_kmh: the condition: an ISO 8608 class (the random road), or
             the path of a road file (a measured road, ``road_file``), and the speed.
-        per_episode: agent -> metric -> (episodes,) values, episode i on road seed + i.
-        stats: agent -> metric -> :class:`MetricStats` against passive.
+        per_episode: agent -> metric -> (episodes,) values, episode i on road seed + i;
+            for a seed group (several training runs as one agent), the mean over its
+            runs on each road.
+        stats: agent -> metric -> :class:`MetricStats` against passive (a seed group's
+            on its seed mean per road).
+        seed_runs: seed group -> run -> metric -> (episodes,) values of each run.
+        seed_stats: seed group -> metric -> the aggregation over its runs
+            (:class:`~roadenv.evaluation.aggregate.SeedAggregate`: mean and IQM over
+            runs of the per-run mean over roads, bootstrap intervals), None for a metric
+            with a non-finite value.
         psd: agent -> (f [Hz], PSD of the heave acceleration [(m/s^2)^2/Hz]).
         roads_match: every agent drove the same roads.
         oracle: the oracle's solution on each road (episode i at index i), empty when
@@ -53,6 +63,8 @@ class ConditionResult:
     roads_match: bool = True
     oracle: list[OracleResult] = field(default_factory=list)
     active_bound_reward: float | None = None
+    seed_runs: dict[str, dict[str, dict[str, np.ndarray]]] = field(default_factory=dict)
+    seed_stats: dict[str, dict[str, SeedAggregate | None]] = field(default_factory=dict)
 
     @property
     def measured(self) -> bool:
@@ -80,6 +92,15 @@ class ConditionResult:
     def label(self) -> str:
         return f"{self.road_name} {self.speed_kmh:g} km/h"
 
+    def mean_ci95(self, agent: str, metric: str) -> tuple[float, float]:
+        """The 95 % interval of ``agent``'s mean of ``metric``: the t interval over roads,
+        or for a seed group the bootstrap interval over its runs and the roads (NaN when
+        it could not be computed)."""
+        if agent in self.seed_stats:
+            agg = self.seed_stats[agent].get(metric)
+            return (math.nan, math.nan) if agg is None else agg.ci95_mean
+        return self.stats[agent][metric].ci95
+
     def gap_closed(self, agent: str, oracle: str | None, reference: str) -> float | None:
         """The share of the gap from ``reference`` to ``oracle`` that ``agent`` closes.
 
@@ -106,9 +127,11 @@ class EvaluationResult:
         episodes: episodes per agent and condition.
         seed: road seed of episode 0 (episode i: seed + i).
         env_options: env options shared by every agent.
-        agent_info: agent -> {"class", "gains", "env_options"} for the record.
+        agent_info: agent -> {"class", "gains", "env_options"} for the record (a seed
+            group: {"class": "SeedGroup", "runs": {run: {..., "path"}}}).
         reference: the reference agent's name.
         oracle: the name of the oracle among ``agents`` (None if it was not evaluated).
+        seed_groups: seed group -> the names of its runs, in order (empty without one).
     """
 
     conditions: list[ConditionResult]
@@ -119,6 +142,12 @@ class EvaluationResult:
     agent_info: dict[str, dict[str, Any]]
     reference: str = REFERENCE
     oracle: str | None = None
+    seed_groups: dict[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def display_name(self, agent: str) -> str:
+        """The agent's name in tables and figures: ``ppo (5 seeds)`` for a seed group."""
+        runs = self.seed_groups.get(agent)
+        return agent if runs is None else f"{agent} ({len(runs)} seeds)"
 
     def gap_closed(self, index: int, agent: str) -> float | None:
         """``gap_closed`` of ``agent`` in condition ``index`` (None without an oracle)."""
