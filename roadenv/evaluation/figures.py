@@ -250,7 +250,7 @@ def plot_reward_per_step(result: EvaluationResult) -> Figure:
 
     One point per agent with the 95 % confidence interval of its mean (passive in
     black; a seed group at the mean over its runs, with the bootstrap interval over its
-    runs and the roads), labelled with its gap closed when the evaluation has an
+    runs and the roads, and each run's mean as a tick beside it), labelled with its gap closed when the evaluation has an
     oracle; the oracle
     (the non-causal semi-active optimum) and the active limit (optimal active control
     on the linear model, when given) are horizontal lines across the panel.
@@ -270,6 +270,10 @@ def plot_reward_per_step(result: EvaluationResult) -> Figure:
             ref = agent == result.reference
             color = "k" if ref else cmap(result.agents.index(agent) % 10)
             ax.errorbar(xi, st.mean, yerr=err, fmt="o", ms=5, color=color, capsize=3, lw=0.9)
+            runs = cond.seed_runs.get(agent, {})
+            if runs:  # each run's mean beside the group's
+                per_run = [float(np.mean(per["mean_reward"])) for per in runs.values()]
+                ax.plot(np.full(len(per_run), xi + 0.12), per_run, "_", ms=7, color=color, mew=1.0)
             g = result.gap_closed(index, agent)
             if g is not None and np.isfinite(g):
                 ax.annotate(f"{g:.2f}", (xi, st.mean), xytext=(6, 0), textcoords="offset points",

@@ -30,7 +30,8 @@ runs on each road, and, under the agent in each condition, the aggregation over 
 ``ci95_seeds_mean`` the same interval of the mean over runs. In ``results.csv`` the
 evaluation's rows then have the columns ``seeds, iqm, iqm_ci95_lo, iqm_ci95_hi``
 (empty for a plain agent), and ``episodes.csv`` has one row per run and road of the
-group, with a last column ``run``. Without a seed group every file is as before.
+group, with a last column ``run``. Without a seed group the tables, CSV and JSON are
+as before.
 
 ``gap_closed`` is ``(R_agent - R_passive) / (R_oracle - R_passive)``, R the mean reward
 per step (null without an oracle); ``active_bound_reward`` the active limit (null when
