@@ -261,9 +261,10 @@ def expand_model(tokens: list[str]) -> ModelSpec:
     """The :class:`ModelSpec` of one ``--model [NAME=]PATH [PATH ...]``, every run checked
     (not loaded yet).
 
-    A path with glob characters is expanded (sorted); several paths, or a glob's matches,
-    keep the runs and skip what is not laid out as a run (a ``seeds.md`` beside them); a
-    lone directory holding ``seed*/`` runs means all of them.
+    A path with glob characters (that does not exist as it is) is expanded (sorted);
+    several paths, or a glob's matches, keep the runs and skip what is not laid out as
+    a run (a ``seeds.md`` beside them); a lone directory holding ``seed*/`` runs means
+    all of them.
 
     Raises:
         ValueError: a glob matching no run, no run at all, a run given twice, a
@@ -285,7 +286,7 @@ def expand_model(tokens: list[str]) -> ModelSpec:
     seed_parent: Path | None = None
     expanded = several
     for text in paths:
-        if glob.has_magic(text):
+        if glob.has_magic(text) and not Path(text).exists():  # run[1] may be a name
             expanded = True
             matches = [Path(m) for m in sorted(glob.glob(text))]
             for m in matches:

@@ -118,6 +118,10 @@ def test_one_run_stays_a_plain_agent(runs: Path, tmp_path: Path) -> None:
     assert named["conditions"][0]["agents"]["ppo"] == a
     assert glob_one["conditions"][0]["agents"]["ppo-seeds"] == a  # named after its directory
     assert plain["agents"]["seed2"]["class"] == "SB3Policy"
+    literal = tmp_path / "run[2]"  # glob characters in a name that exists: a path, not a pattern
+    shutil.copytree(runs / "seed2", literal)
+    doc = _evaluate(tmp_path, "literal", ["--model", str(literal)])
+    assert doc["conditions"][0]["agents"]["run[2]"] == a
 
 
 def test_markdown_and_figures(runs: Path, tmp_path: Path, capsys) -> None:
