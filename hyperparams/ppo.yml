@@ -1,5 +1,5 @@
 # RL Baselines3 Zoo hyperparameters for RoadRide-v0: the recipe of the shipped PPO policy
-# (models/ppo/config.json; preset ppo-default of roadenv/training/presets.py, trained 16 M
+# (models/ppo-full/config.json; preset ppo-full of roadenv/training/presets.py, trained 16 M
 # steps with the full observation, the four-wheel road preview and the tyre-load weight
 # raised to 0.55). tests/training/test_zoo.py checks every value against those files.
 #

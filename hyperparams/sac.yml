@@ -1,5 +1,5 @@
 # RL Baselines3 Zoo hyperparameters for RoadRide-v0: the recipe of the shipped SAC policy
-# (models/sac/config.json; preset sac-default of roadenv/training/presets.py, trained
+# (models/sac/config.json; preset sac-full of roadenv/training/presets.py, trained
 # 0.6 M steps with the full observation and the four-wheel road preview, default reward).
 # tests/training/test_zoo.py checks every value against those files.
 #

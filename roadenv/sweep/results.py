@@ -204,7 +204,8 @@ def summarize(
 
     Each metric is aggregated over the configuration's ``ok`` trials (seeds) on their
     per-road values (:func:`roadenv.evaluation.aggregate.aggregate_seeds`: mean, IQM,
-    95 % bootstrap intervals resampling seeds and the roads of each seed); comfort and
+    95 % bootstrap intervals resampling seeds and one set of roads shared by them, as
+    every trial is scored on the same test roads, ``eval_seed`` and up); comfort and
     tyre load are changes against passive on the same roads, as in ``results.csv``.
     """
     groups: dict[int, list[Mapping[str, Any]]] = {}
@@ -220,7 +221,9 @@ def summarize(
             for name, (m, relative, _) in SUMMARY_METRICS.items():
                 x = np.array([rec["per_road"]["policy"][m] for rec in ok])
                 ref = np.array([rec["per_road"]["passive"][m] for rec in ok]) if relative else None
-                metrics[name] = aggregate_seeds(x, ref, n_resamples=n_resamples, seed=c)
+                metrics[name] = aggregate_seeds(
+                    x, ref, n_resamples=n_resamples, road_resampling="shared", seed=c
+                )
         laws: dict[str, list[tuple[float, float, float]]] = {}
         for rec in ok:
             for law, s in rec.get("baselines", {}).items():

@@ -13,16 +13,17 @@ from roadenv.envs.config import make_config
 from roadenv.evaluation import evaluate
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
-SHIPPED = ("ppo", "sac")
+#: The full-observation policies (directory, algorithm).
+FULL = (("ppo-full", "ppo"), ("sac", "sac"))
 
 
-@pytest.mark.parametrize("name", SHIPPED)
-def test_shipped_policy_is_complete_and_acts(name: str) -> None:
+@pytest.mark.parametrize(("name", "algo"), FULL)
+def test_shipped_policy_is_complete_and_acts(name: str, algo: str) -> None:
     run = MODELS / name
     for f in ("model.zip", "vecnormalize.pkl", "config.json", "command.txt", "training.json"):
         assert (run / f).is_file(), f"models/{name}/{f} is missing"
     cfg = json.loads((run / "config.json").read_text())
-    assert cfg["algo"] == name
+    assert cfg["algo"] == algo
     # Small enough to live in git.
     assert (run / "model.zip").stat().st_size < 5_000_000
     policy = load_policy(run)
@@ -33,8 +34,8 @@ def test_shipped_policy_is_complete_and_acts(name: str) -> None:
     assert rew.shape == (2,) and np.all(np.isfinite(rew))
 
 
-@pytest.mark.parametrize("name", SHIPPED)
-def test_shipped_policy_meets_the_issue_targets(name: str) -> None:
+@pytest.mark.parametrize(("name", "algo"), FULL)
+def test_shipped_policy_meets_the_issue_targets(name: str, algo: str) -> None:
     """On the 50 test roads at C, 70 km/h: Wk -15 % or better, tyre load at most +5 %,
     no more bump contacts than passive, and a better reward than the tuned LQR (the
     best classical law there). A change to the env that breaks a shipped policy fails

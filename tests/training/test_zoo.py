@@ -46,7 +46,7 @@ def _policy_kwargs(text: str) -> dict:
 
 
 # --- the recipes ------------------------------------------------------------------------
-@pytest.mark.parametrize(("algo", "model_dir"), [("ppo", "ppo"), ("sac", "sac"), ("tqc", "sac")])
+@pytest.mark.parametrize(("algo", "model_dir"), [("ppo", "ppo-full"), ("sac", "sac"), ("tqc", "sac")])
 def test_hyperparams_are_the_shipped_recipes(algo: str, model_dir: str) -> None:
     run = json.loads((ROOT / "models" / model_dir / "config.json").read_text())
     preset = preset_from_dict(run["algo"], run["hyperparameters"])
@@ -121,7 +121,7 @@ def test_zoo_run_folder_layout_is_recognised(zoo_runs: dict[str, Path]) -> None:
         assert resolve_run(path) == (run, run / f"{ENV_ID}.zip")
     doc = check_policy_path(run)
     assert doc["source"] == "rl-zoo3" and doc["hyperparameters"]["normalize"]["norm_obs"]
-    assert find_zoo_run(ROOT / "models" / "ppo") is None  # a train.py run is not a zoo run
+    assert find_zoo_run(ROOT / "models" / "ppo-full") is None  # a train.py run is not a zoo run
 
 
 @pytest.mark.parametrize("algo", list(TINY))
