@@ -46,7 +46,9 @@ def _policy_kwargs(text: str) -> dict:
 
 
 # --- the recipes ------------------------------------------------------------------------
-@pytest.mark.parametrize(("algo", "model_dir"), [("ppo", "ppo-full"), ("sac", "sac"), ("tqc", "sac")])
+@pytest.mark.parametrize(
+    ("algo", "model_dir"), [("ppo", "ppo-full"), ("sac", "sac"), ("tqc", "sac")]
+)
 def test_hyperparams_are_the_shipped_recipes(algo: str, model_dir: str) -> None:
     run = json.loads((ROOT / "models" / model_dir / "config.json").read_text())
     preset = preset_from_dict(run["algo"], run["hyperparameters"])
