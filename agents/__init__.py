@@ -15,6 +15,8 @@ and the ``env_options`` that reproduce them::
     kf = make_agent("preview_lqr_kf", gym.make("RoadRide-v0", preview_points=10,
                     preview_distance=3.0, preview_rear=True))  # stateful: pass predict's state
     ppo = load_policy("runs/ppo_seed0")           # bound to the layout it was trained on
+    # A residual policy (agents.residual) rebuilds its law and carries its memory in
+    # predict's state, like preview_lqr_kf.
 
 Laws: see ``docs/baselines.md``. The active limit of a condition (the optimal active
 suspension with the same preview): :func:`agents.bound.active_bound_reward`.
@@ -41,7 +43,7 @@ from agents.laws import (
     Soft,
 )
 from agents.lqr import ClippedLQR, LQRDesign, design_lqr
-from agents.policy import SB3Policy, check_policy_path, load_policy
+from agents.policy import PolicyState, SB3Policy, check_policy_path, load_policy
 from agents.preview import PreviewDesign, PreviewLQR, design_preview_lqr
 from agents.registry import (
     AGENTS,
@@ -52,6 +54,7 @@ from agents.registry import (
     make_agent,
     tuned_gains,
 )
+from agents.residual import ResidualBase
 
 __all__ = [
     "ADD",
@@ -69,9 +72,11 @@ __all__ = [
     "LQRDesign",
     "PassiveController",
     "Policy",
+    "PolicyState",
     "PreviewDesign",
     "PreviewLQR",
     "PreviewLQRKF",
+    "ResidualBase",
     "SB3Policy",
     "Skyhook",
     "SkyhookADD",
