@@ -325,8 +325,9 @@ _PRESET_LIST: tuple[Preset, ...] = (
     PPOPreset(
         # One policy for many roads (models/ppo-general): the realistic observation,
         # the class drawn from B, C and D, the speed from 40 to 110 km/h and the payload
-        # from 0 to 300 kg each episode; no residual (preview_lqr_kf is designed for
-        # one speed). ppo-full's PPO settings; about 12 minutes on 2 cores.
+        # from 0 to 300 kg each episode. The residual's law is designed once, for the
+        # middle of the range (class C, 75 km/h): the policy does not observe the speed.
+        # ppo-default's PPO settings; about 12 minutes on 2 cores.
         name="ppo-general",
         timesteps=8_000_000,
         n_envs=32,
@@ -335,6 +336,9 @@ _PRESET_LIST: tuple[Preset, ...] = (
         gamma=0.98,
         net_arch=(128, 128),
         log_std_init=-1.0,
+        residual="preview_lqr_kf",
+        residual_scale=0.5,
+        residual_env={"road_class": "C", "speed_kmh": 75.0, "payload_kg": 0.0},
         env={
             **REALISTIC_ENV,
             "road_class": ("B", "C", "D"),
