@@ -54,3 +54,28 @@ def test_shipped_policy_meets_the_issue_targets(name: str, algo: str) -> None:
     assert check.tyre_pct <= 5.0, check
     assert check.bump_contacts <= check.bump_contacts_passive, check
     assert check.reward > check.reward_best_classical, check
+
+
+def test_the_default_policy_meets_its_targets_and_stays_within_1pc_of_its_law() -> None:
+    """models/ppo (the median of the five ppo-default seeds in models/ppo-seeds: the
+    realistic observation, a residual over preview_lqr_kf) on the 50 test roads at
+    C 70 km/h: Wk -15 % or better, tyre load at most +5 %, no more bump contacts than
+    passive, and a reward within 1 % of preview_lqr_kf's (the README's claim: issue
+    12's bar, a better reward than the law, is not met)."""
+    from agents import make_agent
+    from roadenv.training.evaluation import target_check
+    from roadenv.training.presets import REALISTIC_ENV
+
+    policy = load_policy(MODELS / "ppo")
+    assert policy.residual is not None and policy.residual.law_name == "preview_lqr_kf"
+    law = make_agent("preview_lqr_kf", make_config(**REALISTIC_ENV))
+    res = evaluate(
+        {"ppo": policy, "preview_lqr_kf": law}, episodes=50, seed=0, progress=False, psd=False
+    )
+    assert res.conditions[0].roads_match
+    check = target_check(res, "ppo", "preview_lqr_kf")
+    assert check is not None
+    assert check.comfort_pct <= -15.0, check
+    assert check.tyre_pct <= 5.0, check
+    assert check.bump_contacts <= check.bump_contacts_passive, check
+    assert check.reward >= 1.01 * check.reward_best_classical, check
