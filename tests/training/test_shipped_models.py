@@ -79,3 +79,40 @@ def test_the_default_policy_meets_its_targets_and_stays_within_1pc_of_its_law() 
     assert check.tyre_pct <= 5.0, check
     assert check.bump_contacts <= check.bump_contacts_passive, check
     assert check.reward >= 1.01 * check.reward_best_classical, check
+
+
+def test_the_general_policy_scores_as_the_readme_says() -> None:
+    """models/ppo-general on the 50 test roads: a better reward than preview_lqr_kf at
+    C 70 km/h (thanks mostly to its law's 75 km/h design), better than passive at
+    B 100, D 50 and E 30 km/h (which it never saw), and worse than the law designed
+    for each of those (issue 12's bar, not met there)."""
+    from agents import make_agent
+    from roadenv.training.presets import REALISTIC_ENV
+
+    policy = load_policy(MODELS / "ppo-general")
+    assert policy.residual is not None
+    assert policy.residual.law.design_config.speed_kmh == 75.0
+    agents = {
+        "ppo-general": policy,
+        "preview_lqr_kf": make_agent("preview_lqr_kf", make_config(**REALISTIC_ENV)),
+        "passive": make_agent("passive", make_config(**REALISTIC_ENV)),
+    }
+    res = evaluate(
+        agents,
+        conditions=[("C", 70.0), ("B", 100.0), ("D", 50.0), ("E", 30.0)],
+        episodes=50,
+        seed=0,
+        progress=False,
+        psd=False,
+    )
+    reward = {
+        (c.road_class, c.speed_kmh): {
+            a: float(np.mean(c.per_episode[a]["mean_reward"])) for a in agents
+        }
+        for c in res.conditions
+    }
+    c70 = reward[("C", 70.0)]
+    assert c70["ppo-general"] > c70["preview_lqr_kf"], c70
+    for cond in (("B", 100.0), ("D", 50.0), ("E", 30.0)):
+        r = reward[cond]
+        assert r["passive"] < r["ppo-general"] < r["preview_lqr_kf"], (cond, r)
