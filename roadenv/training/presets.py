@@ -341,9 +341,10 @@ _PRESET_LIST: tuple[Preset, ...] = (
         residual_env={"road_class": "C", "speed_kmh": 75.0, "payload_kg": 0.0},
         env={
             **REALISTIC_ENV,
-            "road_class": ("B", "C", "D"),
-            "speed_kmh": (40.0, 110.0),
-            "payload_kg": (0.0, 300.0),
+            # Lists, as config.json holds them (a preset round-trips through it).
+            "road_class": ["B", "C", "D"],
+            "speed_kmh": [40.0, 110.0],
+            "payload_kg": [0.0, 300.0],
         },
     ),
     PPOPreset(
