@@ -97,7 +97,7 @@ def _residual_config(steps: int, **kw: object):  # type: ignore[no-untyped-def]
         residual_scale=0.5,
         env=SHORT,
     )
-    cfg = make_train_config("ppo", "ppo-fast", timesteps=steps, n_envs=2, **kw)  # type: ignore[arg-type]
+    cfg = make_train_config("ppo", "ppo-fast", timesteps=steps, n_envs=4, **kw)  # type: ignore[arg-type]
     return dataclasses.replace(cfg, preset=preset, env_kwargs=dict(SHORT))
 
 
@@ -108,7 +108,7 @@ def test_a_saved_residual_run_drives_the_env_as_in_training(tmp_path: Path) -> N
 
     from agents import load_policy
 
-    cfg = _residual_config(512)
+    cfg = _residual_config(1024)
     train(cfg, RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0), tmp_path / "r")
     doc = json.loads((tmp_path / "r" / "config.json").read_text())
     assert doc["hyperparameters"]["residual"] == "preview_lqr_kf"
