@@ -322,18 +322,6 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
             f"cannot load {str(model_path)!r} as an SB3 {cfg['algo'].upper()} model: "
             f"{type(exc).__name__}: {exc}"
         ) from exc
-    layout = observation_names(make_config(**cfg["env_kwargs"]))
-    frame_stack = frame_stack_of(cfg)
-    residual = residual_base(cfg)
-    width = len(layout) + (len(residual.extra_names) if residual is not None else 0)
-    trained = getattr(getattr(model, "observation_space", None), "shape", None)
-    if trained is not None and tuple(trained) != (width * frame_stack,):
-        raise RunDirError(
-            f"{model_path}: the model observes shape {tuple(trained)}, but the env options "
-            f"the run trained with give {len(layout)} channels (frame_stack {frame_stack}"
-            + (f", residual over {residual.law_name}" if residual is not None else "")
-            + ")"
-        )
     vecnormalize = None
     if vn_path.is_file():
         try:
@@ -344,15 +332,26 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
             raise ValueError(
                 f"cannot read VecNormalize statistics {str(vn_path)!r}: {type(exc).__name__}: {exc}"
             ) from exc
-    return SB3Policy(
+    policy = SB3Policy(
         model,
         env_kwargs=cfg["env_kwargs"],
         vecnormalize=vecnormalize,
         name=name if name is not None else run_dir.name,
         path=run_dir,
-        frame_stack=frame_stack,
-        residual=residual,
+        frame_stack=frame_stack_of(cfg),
+        residual=residual_base(cfg),
     )
+    trained = getattr(getattr(model, "observation_space", None), "shape", None)
+    if trained is not None and tuple(trained) != (policy.network_width * policy.frame_stack,):
+        residual = policy.residual
+        raise RunDirError(
+            f"{model_path}: the model observes shape {tuple(trained)}, but the env options "
+            f"the run trained with give {len(policy.observation_names)} channels "
+            f"(frame_stack {policy.frame_stack}"
+            + (f", residual over {residual.law_name}" if residual is not None else "")
+            + ")"
+        )
+    return policy
 
 
 def residual_base(doc: dict[str, Any]) -> ResidualBase | None:
