@@ -67,32 +67,21 @@ def frame_stack_of(doc: dict[str, Any]) -> int:
     return value
 
 
-def residual_of(doc: dict[str, Any]) -> tuple[str, float, dict[str, Any], str] | None:
+def residual_of(doc: dict[str, Any]) -> tuple[Any, Any, dict[str, Any], Any] | None:
     """(law, scale, design env options, observe) of a residual run, or None
     (``hyperparameters``' ``residual``, ``residual_scale``, ``residual_env`` and
-    ``residual_observe``; see :mod:`agents.residual`)."""
+    ``residual_observe``; see :mod:`agents.residual`, whose ``check_residual`` checks
+    the law, the scale and ``observe`` where the law is built)."""
     hp = doc.get("hyperparameters") or {}
     law = hp.get("residual")
     if law is None:
         return None
-    scale = hp.get("residual_scale", 1.0)
     design = hp.get("residual_env") or {}
-    if not isinstance(law, str):
-        raise RunDirError(f"config.json: hyperparameters.residual must be a law name, got {law!r}")
-    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or scale <= 0:
-        raise RunDirError(
-            f"config.json: hyperparameters.residual_scale must be a number > 0, got {scale!r}"
-        )
     if not isinstance(design, dict):
         raise RunDirError(
             f"config.json: hyperparameters.residual_env must be an object, got {design!r}"
         )
-    observe = hp.get("residual_observe", "command")
-    if not isinstance(observe, str):
-        raise RunDirError(
-            f"config.json: hyperparameters.residual_observe must be a string, got {observe!r}"
-        )
-    return law, float(scale), dict(design), observe
+    return law, hp.get("residual_scale", 1.0), dict(design), hp.get("residual_observe", "command")
 
 
 # --- RL Baselines3 Zoo runs ------------------------------------------------------------

@@ -65,15 +65,15 @@ class ResidualVecEnv(VecEnvWrapper):
         self, obs: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]]
     ) -> None:
         """Append the law's command on each terminal observation (on a copy of its memory)."""
+        ended = [
+            i for i in np.flatnonzero(dones) if infos[i].get("terminal_observation") is not None
+        ]
         last = np.array(obs, dtype=np.float32, copy=True)
-        for i in np.flatnonzero(dones):
-            terminal = infos[i].get("terminal_observation")
-            if terminal is not None:
-                last[i] = terminal
+        for i in ended:
+            last[i] = infos[i]["terminal_observation"]
         law, state = self.base.law_actions(
             last, copy.deepcopy(self._law_state), np.zeros(self.num_envs, dtype=bool)
         )
         augmented = self.base.augment(last, law, state)
-        for i in np.flatnonzero(dones):
-            if infos[i].get("terminal_observation") is not None:
-                infos[i]["terminal_observation"] = augmented[i]
+        for i in ended:
+            infos[i]["terminal_observation"] = augmented[i]
