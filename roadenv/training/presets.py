@@ -290,52 +290,47 @@ REALISTIC_ENV: dict[str, Any] = {
     "preview_rear": True,
 }
 
+
+def _realistic_residual() -> dict[str, Any]:
+    """The default recipes' observation and law: REALISTIC_ENV, and a residual that
+    corrects preview_lqr_kf (the classical law with the same information) by up to
+    +-0.5 (a fresh env dict for each preset)."""
+    return {"residual": "preview_lqr_kf", "residual_scale": 0.5, "env": dict(REALISTIC_ENV)}
+
+
+# The recipe of the full-observation policies (models/ppo-full): about 10 minutes on 2
+# cores (~14,000 steps/s). 32 envs x 512 steps per rollout, minibatches of 4096; gamma
+# 0.98 (a 0.5 s horizon at 100 Hz: the body modes) learned faster than 0.99 in our
+# trials; a 128x128 network.
+_PPO_FULL = PPOPreset(
+    name="ppo-full",
+    timesteps=8_000_000,
+    n_envs=32,
+    n_steps=512,
+    batch_size=4096,
+    gamma=0.98,
+    net_arch=(128, 128),
+    log_std_init=-1.0,
+)
+# The recipe of the full-observation policy models/sac (trained 600,000 steps).
+_SAC_FULL = SACPreset(name="sac-full", timesteps=100_000, n_envs=4, train_freq=1, gradient_steps=1)
+
 _PRESET_LIST: tuple[Preset, ...] = (
-    PPOPreset(
-        # What a production car could run: the sensors, a 10-point front preview over
-        # 3 m and the rear wheels' road remembered from it; the network corrects
-        # preview_lqr_kf (the classical law with the same information) by up to +-0.5.
-        # About 10 minutes on 2 cores. The PPO settings are ppo-full's.
-        name="ppo-default",
-        timesteps=6_000_000,
-        n_envs=32,
-        n_steps=512,
-        batch_size=4096,
-        gamma=0.98,
-        net_arch=(128, 128),
-        log_std_init=-1.0,
-        residual="preview_lqr_kf",
-        residual_scale=0.5,
-        env=dict(REALISTIC_ENV),
+    # What a production car could run: the sensors, a 10-point front preview over 3 m
+    # and the rear wheels' road remembered from it, with ppo-full's PPO settings. About
+    # 10 minutes on 2 cores.
+    dataclasses.replace(
+        _PPO_FULL, name="ppo-default", timesteps=6_000_000, **_realistic_residual()
     ),
-    PPOPreset(
-        # The recipe of the full-observation policies (models/ppo-full): about 10 minutes
-        # on 2 cores (~14,000 steps/s). 32 envs x 512 steps per rollout, minibatches of
-        # 4096; gamma 0.98 (a 0.5 s horizon at 100 Hz: the body modes) learned faster
-        # than 0.99 in our trials; a 128x128 network.
-        name="ppo-full",
-        timesteps=8_000_000,
-        n_envs=32,
-        n_steps=512,
-        batch_size=4096,
-        gamma=0.98,
-        net_arch=(128, 128),
-        log_std_init=-1.0,
-    ),
-    PPOPreset(
-        # One policy for many roads (models/ppo-general): the realistic observation,
-        # the class drawn from B, C and D, the speed from 40 to 110 km/h and the payload
-        # from 0 to 300 kg each episode. The residual's law is designed once, for the
-        # middle of the range (class C, 75 km/h): the policy does not observe the speed.
-        # ppo-default's PPO settings; about 12 minutes on 2 cores.
+    _PPO_FULL,
+    # One policy for many roads (models/ppo-general): the realistic observation, the
+    # class drawn from B, C and D, the speed from 40 to 110 km/h and the payload from 0
+    # to 300 kg each episode. The residual's law is designed once, for the middle of the
+    # range (class C, 75 km/h): the policy does not observe the speed. ppo-full's PPO
+    # settings; about 12 minutes on 2 cores.
+    dataclasses.replace(
+        _PPO_FULL,
         name="ppo-general",
-        timesteps=8_000_000,
-        n_envs=32,
-        n_steps=512,
-        batch_size=4096,
-        gamma=0.98,
-        net_arch=(128, 128),
-        log_std_init=-1.0,
         residual="preview_lqr_kf",
         residual_scale=0.5,
         residual_env={"road_class": "C", "speed_kmh": 75.0, "payload_kg": 0.0},
@@ -347,60 +342,19 @@ _PRESET_LIST: tuple[Preset, ...] = (
             "payload_kg": [0.0, 300.0],
         },
     ),
-    PPOPreset(
-        # A quick look (about 20 s): the old small setting, 16 envs x 256 steps.
-        name="ppo-fast",
-        timesteps=200_000,
-        n_envs=16,
-        log_std_init=-1.0,
-    ),
+    # A quick look (about 20 s): the old small setting, 16 envs x 256 steps.
+    PPOPreset(name="ppo-fast", timesteps=200_000, n_envs=16, log_std_init=-1.0),
+    # ppo-default's observation and residual, on SAC: about 10 minutes on 2 cores.
+    dataclasses.replace(_SAC_FULL, name="sac-default", **_realistic_residual()),
+    _SAC_FULL,
     SACPreset(
-        # ppo-default's observation and residual, on SAC: about 10 minutes on 2 cores.
-        name="sac-default",
-        timesteps=100_000,
-        n_envs=4,
-        train_freq=1,
-        gradient_steps=1,
-        residual="preview_lqr_kf",
-        residual_scale=0.5,
-        env=dict(REALISTIC_ENV),
+        name="sac-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
-    SACPreset(
-        # The recipe of the full-observation policy models/sac (trained 600,000 steps).
-        name="sac-full",
-        timesteps=100_000,
-        n_envs=4,
-        train_freq=1,
-        gradient_steps=1,
-    ),
-    SACPreset(
-        name="sac-fast",
-        timesteps=20_000,
-        n_envs=4,
-        learning_starts=2_000,
-        net_arch=(64, 64),
-    ),
-    TQCPreset(
-        # sac-default's observation and residual.
-        name="tqc-default",
-        timesteps=100_000,
-        n_envs=4,
-        residual="preview_lqr_kf",
-        residual_scale=0.5,
-        env=dict(REALISTIC_ENV),
-    ),
+    TQCPreset(name="tqc-default", timesteps=100_000, n_envs=4, **_realistic_residual()),
     TQCPreset(
         name="tqc-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
-    CrossQPreset(
-        # sac-default's observation and residual.
-        name="crossq-default",
-        timesteps=100_000,
-        n_envs=4,
-        residual="preview_lqr_kf",
-        residual_scale=0.5,
-        env=dict(REALISTIC_ENV),
-    ),
+    CrossQPreset(name="crossq-default", timesteps=100_000, n_envs=4, **_realistic_residual()),
     CrossQPreset(
         name="crossq-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
