@@ -39,6 +39,12 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
     if not 0.0 < preset.gamma <= 1.0:
         raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
     check_residual(preset.residual, preset.residual_scale, preset.residual_observe)
+    if not isinstance(preset.residual_baseline, bool):
+        raise ValueError(
+            f"residual_baseline must be true or false, got {preset.residual_baseline!r}"
+        )
+    if preset.residual_baseline and preset.residual is None:
+        raise ValueError("residual_baseline needs a residual law (residual=None has no law)")
     if not isinstance(preset.residual_env, dict):
         raise ValueError(
             f"residual_env must be a dict of RoadRide-v0 options, got {preset.residual_env!r}"
@@ -103,6 +109,9 @@ class PPOPreset:
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
     residual_observe: str = "command"  # command | estimate (also the law's Kalman estimate)
+    # Train on the reward minus the residual's law's reward on the same road (an
+    # input-driven baseline: roadenv.training.baseline); evaluation keeps the true reward.
+    residual_baseline: bool = False
 
     @property
     def algo(self) -> str:
@@ -181,6 +190,7 @@ class SACPreset:
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
     residual_observe: str = "command"  # command | estimate (also the law's Kalman estimate)
+    residual_baseline: bool = False  # as PPOPreset.residual_baseline
 
     @property
     def algo(self) -> str:

@@ -121,7 +121,9 @@ def setup_torch(seed: int | None = None) -> None:
 
 def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None = None) -> Any:
     """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states;
-    a residual recipe's law wraps it first (:class:`ResidualVecEnv`)."""
+    a residual recipe's law wraps it first (:class:`ResidualVecEnv`), and with
+    ``residual_baseline`` the law's reward on the same roads is taken off the monitored
+    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`)."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from roadenv.envs.sb3 import make_sb3_vec_env
@@ -143,7 +145,12 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
         from roadenv.training.residual import ResidualVecEnv
 
         venv = ResidualVecEnv(venv, base)
-    return VecMonitor(venv)
+    venv = VecMonitor(venv)
+    if base is not None and config.preset.residual_baseline:
+        from roadenv.training.baseline import LawBaselineVecEnv
+
+        venv = LawBaselineVecEnv(venv, base)
+    return venv
 
 
 def make_training_env(config: TrainConfig) -> Any:
