@@ -78,15 +78,22 @@ class LawBaselineVecEnv(VecEnvWrapper):
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         obs, rewards, dones, infos = self.venv.step_wait()
+        dones = np.asarray(dones, dtype=bool)
+        return obs, self._shaped(rewards, dones), dones, infos
+
+    def _shaped(self, rewards: np.ndarray, dones: np.ndarray) -> np.ndarray:
+        """Step the shadow core one step with the law's commands and return ``rewards``
+        minus its reward; reset it where ``dones`` (as the native env just did)."""
         shadow = self._shadow
         shadow.step(np.asarray(self._law_actions, dtype=np.float64))
         # T_REWARD is minus the terms' sum, the terminal penalty included: add it back.
-        baseline = shadow.terms[:, ec.T_REWARD] + shadow.terms[:, ec.T_TERMINAL]
-        dones = np.asarray(dones, dtype=bool)
+        # In float32, as the native env gives its rewards (the law alone then earns 0).
+        baseline = (shadow.terms[:, ec.T_REWARD] + shadow.terms[:, ec.T_TERMINAL]).astype(
+            np.float32
+        )
         if dones.any():
             shadow.reset(np.flatnonzero(dones))
         self._law_actions, self._law_state = self.base.law_actions(
             shadow.obs, self._law_state, dones
         )
-        out = (np.asarray(rewards, dtype=np.float64) - baseline).astype(np.float32)
-        return obs, out, dones, infos
+        return np.asarray(rewards, dtype=np.float32) - baseline

@@ -1,0 +1,95 @@
+"""The input-driven reward baseline (roadenv.training.baseline).
+
+What must hold: the shadow core sees the training roads exactly (a zero residual, which
+is the law, earns a shaped reward of exactly zero, through episode ends and new roads);
+the subtracted amount never depends on the policy's actions (so the best policy is
+unchanged); the monitored episodes keep the true reward; bad specs are refused.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
+
+from agents.residual import ResidualBase
+from roadenv import make_sb3_vec_env
+from roadenv.training.baseline import LawBaselineVecEnv
+from roadenv.training.presets import get_preset
+from roadenv.training.residual import ResidualVecEnv
+
+# Short episodes, so that the tests cross episode ends (autoreset, new roads) quickly.
+SHORT = {"preview_points": 4, "preview_distance": 1.0, "preview_rear": True, "episode_seconds": 0.5}
+LAW = "preview_lqr_kf"
+
+
+def _stack(n: int, seed: int) -> tuple[LawBaselineVecEnv, VecMonitor]:
+    inner, base = _law_env(n, seed)
+    monitored = VecMonitor(ResidualVecEnv(inner, base))
+    return LawBaselineVecEnv(monitored, base), monitored
+
+
+def _law_env(n: int, seed: int) -> tuple[object, ResidualBase]:
+    inner = make_sb3_vec_env(n, seed=seed, monitor=False, **SHORT)
+    return inner, ResidualBase(LAW, inner, scale=0.5)
+
+
+def test_the_law_itself_earns_exactly_zero_through_new_roads() -> None:
+    env, _ = _stack(3, seed=4)
+    env.reset()
+    ends = 0
+    for _ in range(130):  # 2.6 episodes of 50 steps: two rounds of new roads
+        _, shaped, done, _ = env.step(np.zeros((3, 4), dtype=np.float32))
+        np.testing.assert_array_equal(shaped, np.zeros(3, dtype=np.float32))
+        ends += int(done.sum())
+    assert ends == 6
+    np.testing.assert_array_equal(env.shadow.road, env.unwrapped.core.road)
+
+
+def test_the_subtracted_reward_does_not_depend_on_the_actions() -> None:
+    """Two policies on the same roads: true minus shaped reward is the same sequence."""
+    rng = np.random.default_rng(0)
+    subtracted = []
+    for actions in (np.zeros((130, 2, 4)), rng.uniform(-1, 1, (130, 2, 4))):
+        env, _ = _stack(2, seed=9)
+        env.reset()
+        rows = []
+        for a in actions:
+            env.step_async(a.astype(np.float32))
+            _, true, done, _ = env.venv.step_wait()  # the monitored (true) reward
+            shaped = env._shaped(true, done)
+            rows.append(true - shaped)
+        subtracted.append(np.array(rows))
+    np.testing.assert_allclose(subtracted[1], subtracted[0], rtol=0, atol=1e-6)
+    assert np.all(subtracted[0] < 0)  # the law's reward: minus a cost
+
+
+def test_the_monitor_logs_the_true_reward() -> None:
+    env, _ = _stack(2, seed=1)
+    plain = VecMonitor(ResidualVecEnv(*_law_env(2, seed=1)))
+    env.reset()
+    plain.reset()
+    rng = np.random.default_rng(3)
+    for _ in range(60):
+        a = rng.uniform(-1, 1, (2, 4)).astype(np.float32)
+        _, _, done, info = env.step(a)
+        _, _, done_p, info_p = plain.step(a)
+        for i in np.flatnonzero(done):
+            assert done_p[i]
+            assert info[i]["episode"]["r"] == pytest.approx(info_p[i]["episode"]["r"], abs=1e-9)
+
+
+def test_bad_specs_are_refused() -> None:
+    fast = get_preset("ppo-fast")
+    with pytest.raises(ValueError, match="residual_baseline needs a residual law"):
+        dataclasses.replace(fast, residual=None, residual_baseline=True)
+    with pytest.raises(ValueError, match="residual_baseline must be true or false"):
+        dataclasses.replace(fast, residual=LAW, residual_baseline="yes")
+    inner, base = _law_env(1, seed=0)
+    foreign = DummyVecEnv([lambda: __import__("gymnasium").make("RoadRide-v0", **SHORT)])
+    with pytest.raises(TypeError, match="needs the native RoadRide-v0 SB3 VecEnv"):
+        LawBaselineVecEnv(foreign, base)
+    with pytest.raises(RuntimeError, match="reset"):
+        LawBaselineVecEnv(VecMonitor(inner), base).step_async(np.zeros((1, 4), np.float32))
