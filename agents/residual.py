@@ -26,6 +26,7 @@ wrapper) and evaluation (:class:`agents.policy.SB3Policy`), so the two cannot di
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -38,9 +39,22 @@ from roadenv.vehicle.params import CORNERS
 RESIDUAL_CHANNELS: tuple[str, ...] = tuple(f"base_action_{c}" for c in CORNERS)
 #: Largest residual scale: a correction of at most +-2 spans the whole action range.
 MAX_RESIDUAL_SCALE = 2.0
-#: What the network sees besides the observation: the law's command, or the command and
-#: the law's state estimate (its Kalman filter's estimate, then its Wk filter's state).
-RESIDUAL_OBSERVE: tuple[str, ...] = ("command", "estimate")
+#: What the network sees besides the observation: the law's command; or the command and
+#: the law's state estimate (its Kalman filter's estimate, then its Wk filter's state);
+#: or the command and its change over the last control step.
+RESIDUAL_OBSERVE: tuple[str, ...] = ("command", "estimate", "change")
+#: Channels ``observe='change'`` appends after the command: its change per corner.
+CHANGE_CHANNELS: tuple[str, ...] = tuple(f"base_action_change_{c}" for c in CORNERS)
+
+
+@dataclass
+class LawMemory:
+    """What a residual policy's law remembers between steps: the law's own state (its
+    Kalman filter, or None) and its last command (for ``observe='change'``)."""
+
+    law: Any
+    command: np.ndarray
+    previous: np.ndarray
 
 
 def check_residual(law: Any, scale: Any, observe: Any = "command") -> None:
@@ -73,7 +87,9 @@ class ResidualBase:
         scale: the residual's reach in action units (``a_law + scale * r``).
         observe: ``command``: the network sees the observation and the law's command;
             ``estimate``: also the law's state estimate (a law with a Kalman filter
-            only), the belief a memoryless network cannot form from one observation.
+            only), the belief a memoryless network cannot form from one observation;
+            ``change``: the command and its change over the last control step (which
+            tells the network where the law's command is heading).
         gains: law parameters over the tuned ones.
     """
 
@@ -102,6 +118,8 @@ class ResidualBase:
             st = new_state(1)
             names += [f"estimate_{i}" for i in range(st.x.shape[1])]
             names += [f"estimate_wk_{i}" for i in range(st.w.shape[1])]
+        elif observe == "change":
+            names += list(CHANGE_CHANNELS)
         self.extra_names: tuple[str, ...] = tuple(names)
 
     @property
@@ -119,26 +137,41 @@ class ResidualBase:
             )
 
     def law_actions(
-        self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None
-    ) -> tuple[np.ndarray, Any]:
-        """The law's commands on ``observation`` (one or a batch) and its new state."""
-        actions, state = self.law.predict(
-            observation, state=state, episode_start=episode_start, deterministic=True
+        self, observation: np.ndarray, state: LawMemory | None, episode_start: np.ndarray | None
+    ) -> tuple[np.ndarray, LawMemory]:
+        """The law's commands on ``observation`` (one or a batch) and its new memory
+        (``state``: the memory the last call returned, None at the start)."""
+        actions, inner = self.law.predict(
+            observation,
+            state=None if state is None else state.law,
+            episode_start=episode_start,
+            deterministic=True,
         )
-        return np.asarray(actions, dtype=np.float32), state
+        actions = np.asarray(actions, dtype=np.float32)
+        previous = actions.copy() if state is None else np.array(state.command, copy=True)
+        if episode_start is not None:
+            start = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if actions.ndim == 1:
+                previous = actions.copy() if start.any() else previous
+            else:
+                previous[start] = actions[start]  # an episode's first command has no change
+        return actions, LawMemory(inner, actions, previous)
 
     def augment(
-        self, observation: np.ndarray, law_actions: np.ndarray, law_state: Any = None
+        self, observation: np.ndarray, law_actions: np.ndarray, law_state: LawMemory | None = None
     ) -> np.ndarray:
         """The network's input: the observation with the law's commands appended (and,
-        with ``observe='estimate'``, the estimate held in ``law_state``, the state the
-        law returned with those commands)."""
+        with ``observe='estimate'``, the estimate held in ``law_state``, the memory the
+        law returned with those commands; with ``observe='change'``, the commands minus
+        the ones before them)."""
         parts = [np.asarray(observation, dtype=np.float32), np.asarray(law_actions, np.float32)]
         if self.observe == "estimate":
             single = parts[0].ndim == 1
-            x = np.asarray(law_state.x, dtype=np.float32)
-            w = np.asarray(law_state.w, dtype=np.float32)
+            x = np.asarray(law_state.law.x, dtype=np.float32)
+            w = np.asarray(law_state.law.w, dtype=np.float32)
             parts += [x[0], w[0]] if single else [x, w]
+        elif self.observe == "change":
+            parts.append(parts[1] - np.asarray(law_state.previous, dtype=np.float32))
         return np.concatenate(parts, axis=-1)
 
     def combine(self, law_actions: np.ndarray, residual: np.ndarray) -> np.ndarray:

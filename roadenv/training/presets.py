@@ -108,7 +108,7 @@ class PPOPreset:
     residual: str | None = None
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    residual_observe: str = "command"  # command | estimate (also the law's Kalman estimate)
+    residual_observe: str = "command"  # command | estimate (+ Kalman estimate) | change (+ its change)
     # Train on the reward minus the residual's law's reward on the same road (an
     # input-driven baseline: roadenv.training.baseline); evaluation keeps the true reward.
     residual_baseline: bool = False
@@ -189,7 +189,7 @@ class SACPreset:
     residual: str | None = None
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    residual_observe: str = "command"  # command | estimate (also the law's Kalman estimate)
+    residual_observe: str = "command"  # command | estimate (+ Kalman estimate) | change (+ its change)
     residual_baseline: bool = False  # as PPOPreset.residual_baseline
 
     @property
