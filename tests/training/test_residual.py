@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from agents import make_agent
-from agents.residual import RESIDUAL_CHANNELS, ResidualBase, check_residual
+from agents.residual import CHANGE_CHANNELS, RESIDUAL_CHANNELS, ResidualBase, check_residual
 from roadenv import make_sb3_vec_env
 from roadenv.envs.config import make_config
 from roadenv.training import RunOptions, make_train_config, train
@@ -83,32 +83,61 @@ def test_a_zero_correction_is_the_law_step_for_step() -> None:
     assert ends >= 2 * n
 
 
+def test_the_change_channels_are_the_command_minus_the_last_one() -> None:
+    """observe='change': zero at each episode's first step, then u_t - u_(t-1), per env."""
+    n = 2
+    inner = make_sb3_vec_env(n, seed=5, monitor=False, **SHORT)
+    base = ResidualBase("preview_lqr_kf", inner, scale=0.5, observe="change")
+    assert base.extra_names == (*RESIDUAL_CHANNELS, *CHANGE_CHANNELS)
+    wrapped = ResidualVecEnv(inner, base)
+    aug = wrapped.reset()
+    width = inner.observation_space.shape[0]
+    np.testing.assert_array_equal(aug[:, width + 4 :], 0.0)
+    rng = np.random.default_rng(1)
+    last = aug[:, width : width + 4]
+    starts = 0
+    for _ in range(110):  # crosses two episode ends (50 steps)
+        aug, _, done, info = wrapped.step(rng.uniform(-1, 1, (n, 4)).astype(np.float32))
+        command, change = aug[:, width : width + 4], aug[:, width + 4 :]
+        expected = np.where(done[:, None], 0.0, command - last)
+        np.testing.assert_array_equal(change, expected)
+        for i in np.flatnonzero(done):  # the terminal observation: its change from the last
+            term = info[i]["terminal_observation"]
+            np.testing.assert_array_equal(term[width + 4 :], term[width : width + 4] - last[i])
+        starts += int(done.sum())
+        last = command
+    assert starts == 2 * n
+    assert np.abs(change).max() > 0  # the channels carry something
+
+
 def test_a_bad_layout_is_refused() -> None:
     venv = make_sb3_vec_env(2, seed=0, monitor=False)  # no preview
     with pytest.raises(ValueError, match="preview_lqr_kf"):
         ResidualVecEnv(venv, ResidualBase("preview_lqr_kf", make_config(**PREVIEW)))
 
 
-def _residual_config(steps: int, **kw: object):  # type: ignore[no-untyped-def]
+def _residual_config(steps: int, observe: str = "command", **kw: object):  # type: ignore[no-untyped-def]
     preset = dataclasses.replace(
         get_preset("ppo-fast"),
         name="ppo-residual-test",
         residual="preview_lqr_kf",
         residual_scale=0.5,
+        residual_observe=observe,
         env=SHORT,
     )
     cfg = make_train_config("ppo", "ppo-fast", timesteps=steps, n_envs=4, **kw)  # type: ignore[arg-type]
     return dataclasses.replace(cfg, preset=preset, env_kwargs=dict(SHORT))
 
 
-def test_a_saved_residual_run_drives_the_env_as_in_training(tmp_path: Path) -> None:
+@pytest.mark.parametrize("observe", ["command", "estimate", "change"])
+def test_a_saved_residual_run_drives_the_env_as_in_training(tmp_path: Path, observe: str) -> None:
     """load_policy rebuilds the law; its commands are the training wrapper's, step for step."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents import load_policy
 
-    cfg = _residual_config(1024)
+    cfg = _residual_config(1024, observe)
     train(cfg, RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0), tmp_path / "r")
     doc = json.loads((tmp_path / "r" / "config.json").read_text())
     assert doc["hyperparameters"]["residual"] == "preview_lqr_kf"
@@ -117,7 +146,7 @@ def test_a_saved_residual_run_drives_the_env_as_in_training(tmp_path: Path) -> N
 
     n = 2
     inner = make_sb3_vec_env(n, seed=3, monitor=False, **SHORT)
-    wrapped = ResidualVecEnv(inner, ResidualBase("preview_lqr_kf", inner, scale=0.5))
+    wrapped = ResidualVecEnv(inner, ResidualBase("preview_lqr_kf", inner, 0.5, observe))
     venv = VecNormalize.load(str(tmp_path / "r" / "vecnormalize.pkl"), wrapped)
     venv.training = False
     model = PPO.load(str(tmp_path / "r" / "model.zip"), device="cpu")
