@@ -257,6 +257,41 @@ def seed_group_stats(
     return out
 
 
+def seed_group_versus(
+    runs: Mapping[str, Mapping[str, np.ndarray]],
+    others: Mapping[str, np.ndarray],
+    n_resamples: int = SEED_RESAMPLES,
+) -> dict[str, SeedAggregate | None]:
+    """A seed group's mean reward against each other agent, paired on the roads.
+
+    Per other agent, the (runs, roads) mean rewards go to
+    :func:`~roadenv.evaluation.aggregate.aggregate_seeds` with that agent's rewards on
+    the same roads as the reference: each run's value is the % change of its mean
+    reward against the agent's (rewards are negative costs, so a positive change is a
+    better reward), and every resample draws the runs and one set of roads for both
+    (``road_resampling="shared"``). So the interval holds the spread over runs and the
+    roads' effect on the difference, not the road-to-road spread both agents share:
+    its lower end above 0 says the group beats the agent at 95 %. None for an agent
+    with a non-finite reward.
+    """
+    values = np.stack([per["mean_reward"] for per in runs.values()])
+    out: dict[str, SeedAggregate | None] = {}
+    for name, ref in others.items():
+        ok = np.all(np.isfinite(values)) and np.all(np.isfinite(ref)) and np.mean(ref) != 0
+        out[name] = (
+            aggregate_seeds(
+                values,
+                np.asarray(ref, dtype=np.float64),
+                n_resamples=n_resamples,
+                road_resampling="shared",
+                seed=SEED_BOOTSTRAP_SEED,
+            )
+            if ok
+            else None
+        )
+    return out
+
+
 def _mean_psd(
     psds: Sequence[tuple[np.ndarray, np.ndarray]],
 ) -> tuple[np.ndarray, np.ndarray] | None:
@@ -446,6 +481,12 @@ def evaluate(
                 }
             for name, runs in cres.seed_runs.items():
                 cres.seed_stats[name] = seed_group_stats(runs, seed_resamples)
+                others = {
+                    o: cres.per_episode[o]["mean_reward"]
+                    for o in order
+                    if o not in cres.seed_runs and "mean_reward" in cres.per_episode.get(o, {})
+                }
+                cres.seed_versus[name] = seed_group_versus(runs, others, seed_resamples)
             if active_bound is not None and not is_road_file(cls):  # an ISO spectrum's limit
                 cres.active_bound_reward = float(
                     active_bound(cls, v, make_config(**base, road_class=cls, speed_kmh=v))

@@ -22,12 +22,16 @@ runs on each road, and, under the agent in each condition, the aggregation over 
 
     "seeds": S, "iqm": {METRIC: IQM}, "ci95_seeds": {METRIC: [lo, hi]},
     "ci95_seeds_mean": {METRIC: [lo, hi]}, "per_seed": {RUN: {METRIC: mean}},
+    "reward_versus": {AGENT: {"iqm_pct", "mean_pct", "ci95_pct", "per_seed_pct"}},
     "seed_bootstrap": {"confidence", "n_resamples", "road_resampling", "iqm_convention",
                        "bootstrap_seed"}
 
 ``iqm`` is the interquartile mean over runs of each run's mean over the roads,
 ``ci95_seeds`` its 95 % bootstrap interval (runs and roads resampled), and
-``ci95_seeds_mean`` the same interval of the mean over runs. In ``results.csv`` the
+``ci95_seeds_mean`` the same interval of the mean over runs, and ``reward_versus``
+the % change of the group's mean reward against each other agent on the same roads
+(positive: better), with its paired interval
+(:func:`roadenv.evaluation.harness.seed_group_versus`). In ``results.csv`` the
 evaluation's rows then have the columns ``seeds, iqm, iqm_ci95_lo, iqm_ci95_hi``
 (empty for a plain agent), and ``episodes.csv`` has one row per run and road of the
 group, with a last column ``run``. Without a seed group the tables, CSV and JSON are
@@ -180,6 +184,18 @@ def seed_group_record(c: ConditionResult, name: str) -> dict[str, Any]:
             for run, per in c.seed_runs[name].items()
         },
     }
+    versus = c.seed_versus.get(name, {})
+    record["reward_versus"] = {
+        other: None
+        if a is None
+        else {
+            "iqm_pct": _f(a.iqm),
+            "mean_pct": _f(a.mean),
+            "ci95_pct": [_f(a.ci95_iqm[0]), _f(a.ci95_iqm[1])],
+            "per_seed_pct": [_f(v) for v in a.per_seed],
+        }
+        for other, a in versus.items()
+    }
     if done:
         how = done[0].to_dict()
         record["seed_bootstrap"] = {k: how[k] for k in SEED_BOOTSTRAP_KEYS}
@@ -312,6 +328,22 @@ def seed_group_markdown(result: EvaluationResult, c: ConditionResult, name: str)
             a = aggs[m]
             cells.append("-" if a is None else _interval(getattr(a, value), getattr(a, ci), scale))
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    versus = {o: a for o, a in c.seed_versus.get(name, {}).items() if a is not None}
+    if versus:
+        lines += [
+            "",
+            f"{result.display_name(name)}'s reward against each agent on the same roads: the "
+            "change of the mean reward per step in % (positive: better), IQM over the runs "
+            "with its 95 % bootstrap interval, paired (each resample draws the runs and "
+            "one set of roads for both agents):",
+            "",
+            "| against | change, IQM [95 % CI] | beats it at 95 % |",
+            "|---|---:|---|",
+        ]
+        for other, a in versus.items():
+            iv = f"{a.iqm:+.2f} [{a.ci95_iqm[0]:+.2f}, {a.ci95_iqm[1]:+.2f}] %"
+            verdict = "yes" if a.ci95_iqm[0] > 0 else ("no: worse" if a.ci95_iqm[1] < 0 else "no")
+            lines.append(f"| {result.display_name(other)} | {iv} | {verdict} |")
     return "\n".join(lines)
 
 

@@ -46,6 +46,10 @@ class ConditionResult:
             (:class:`~roadenv.evaluation.aggregate.SeedAggregate`: mean and IQM over
             runs of the per-run mean over roads, bootstrap intervals), None for a metric
             with a non-finite value.
+        seed_versus: seed group -> other agent -> the aggregation of the % change of
+            the mean reward per step against that agent on the same roads (paired:
+            each resample draws the runs and one set of roads for both; positive is a
+            better reward), None for a non-finite value.
         psd: agent -> (f [Hz], PSD of the heave acceleration [(m/s^2)^2/Hz]).
         roads_match: every agent drove the same roads.
         oracle: the oracle's solution on each road (episode i at index i), empty when
@@ -65,6 +69,7 @@ class ConditionResult:
     active_bound_reward: float | None = None
     seed_runs: dict[str, dict[str, dict[str, np.ndarray]]] = field(default_factory=dict)
     seed_stats: dict[str, dict[str, SeedAggregate | None]] = field(default_factory=dict)
+    seed_versus: dict[str, dict[str, SeedAggregate | None]] = field(default_factory=dict)
 
     @property
     def measured(self) -> bool:

@@ -228,6 +228,13 @@ def test_every_run_drives_the_roads_a_plain_agent_drives(law_group) -> None:
             assert agg is not None
             per_run = sorted(float(np.mean(runs[r][m])) for r in runs)
             assert agg.iqm == pytest.approx((per_run[1] + per_run[2]) / 2.0, rel=1e-12, abs=1e-15)
+        # Against every plain agent, on the very rewards of the table, paired.
+        assert list(c.seed_versus["sky"]) == ["passive", "sky2000", "lqr"]
+        v = c.seed_versus["sky"]["lqr"]
+        ref = c.per_episode["lqr"]["mean_reward"]
+        expected = [100.0 * (np.mean(runs[r]["mean_reward"]) / abs(ref.mean()) + 1.0) for r in runs]
+        assert v is not None
+        np.testing.assert_allclose(v.per_seed, expected, rtol=1e-12)
         f, p = c.psd["sky"]
         np.testing.assert_array_equal(f, c.psd["sky2000"][0])
         assert np.all(p > 0)
@@ -316,3 +323,33 @@ def test_seed_group_errors() -> None:
     bad = OneChannel()
     with pytest.raises(ValueError, match="agent 'g/b': bound to a 1-channel observation"):
         evaluate({"g": SeedGroup({"a": sky, "b": bad})}, episodes=1, progress=False)
+
+
+def test_the_paired_comparison_sees_a_gain_the_road_spread_hides() -> None:
+    """Runs 0.5 to 1.5 % better than a law on every road, over roads whose spread is far
+    larger: the absolute interval straddles the law's mean, the paired one is the
+    seeds' gains (hand-computed IQM 1.0 %), above 0, whatever roads a resample draws."""
+    from roadenv.evaluation.harness import seed_group_versus
+
+    rng = np.random.default_rng(5)
+    law = -0.72 * (1.0 + 0.3 * rng.standard_normal(50))  # roads from -0.4 to -1.2
+    gains = np.array([0.005, 0.008, 0.010, 0.012, 0.015])
+    runs = {f"seed{s}": {"mean_reward": law * (1.0 - g)} for s, g in enumerate(gains)}
+    absolute = seed_group_stats(runs, 4000)["mean_reward"]
+    assert absolute is not None and absolute.ci95_iqm[0] < law.mean() < absolute.ci95_iqm[1]
+    versus = seed_group_versus(runs, {"law": law, "bad": np.full(50, np.nan)}, 4000)
+    v = versus["law"]
+    assert versus["bad"] is None
+    assert v is not None and v.relative and v.road_resampling == "shared"
+    np.testing.assert_allclose(v.per_seed, 100.0 * gains, rtol=1e-12)
+    assert v.iqm == pytest.approx(1.0, abs=1e-12)
+    assert 0.5 - 1e-12 <= v.ci95_iqm[0] < 1.0 < v.ci95_iqm[1] <= 1.5 + 1e-12
+
+    res = _synthetic_result()
+    c = res.conditions[0]
+    c.seed_versus = {"ppo": seed_group_versus(runs, {"passive": law}, 4000)}
+    rec = to_dict(res)["conditions"][0]["agents"]["ppo"]["reward_versus"]["passive"]
+    assert rec["iqm_pct"] == pytest.approx(1.0, abs=1e-12)
+    assert rec["ci95_pct"][0] > 0 and len(rec["per_seed_pct"]) == 5
+    md = to_markdown(res)
+    assert "| passive | +1.00 [" in md and "| yes |" in md
