@@ -108,7 +108,9 @@ class PPOPreset:
     residual: str | None = None
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    residual_observe: str = "command"  # command | estimate (+ Kalman estimate) | change (+ its change)
+    residual_observe: str = (
+        "command"  # command | estimate (+ Kalman estimate) | change (+ its change)
+    )
     # Train on the reward minus the residual's law's reward on the same road (an
     # input-driven baseline: roadenv.training.baseline); evaluation keeps the true reward.
     residual_baseline: bool = False
@@ -189,7 +191,9 @@ class SACPreset:
     residual: str | None = None
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    residual_observe: str = "command"  # command | estimate (+ Kalman estimate) | change (+ its change)
+    residual_observe: str = (
+        "command"  # command | estimate (+ Kalman estimate) | change (+ its change)
+    )
     residual_baseline: bool = False  # as PPOPreset.residual_baseline
 
     @property
@@ -304,14 +308,17 @@ REALISTIC_ENV: dict[str, Any] = {
 def _realistic_residual() -> dict[str, Any]:
     """The default recipes' observation and law: REALISTIC_ENV, and a residual that
     corrects preview_lqr_kf (the classical law with the same information) by up to
-    +-0.5 (a fresh env dict for each preset)."""
-    return {"residual": "preview_lqr_kf", "residual_scale": 0.5, "env": dict(REALISTIC_ENV)}
+    +-0.5, seeing the law's command and its change over the last step, trained on the
+    reward minus the law's own on the same roads (a fresh env dict for each preset)."""
+    return {
+        "residual": "preview_lqr_kf",
+        "residual_scale": 0.5,
+        "residual_observe": "change",
+        "residual_baseline": True,
+        "env": dict(REALISTIC_ENV),
+    }
 
 
-# The recipe of the full-observation policies (models/ppo-full): about 10 minutes on 2
-# cores (~14,000 steps/s). 32 envs x 512 steps per rollout, minibatches of 4096; gamma
-# 0.98 (a 0.5 s horizon at 100 Hz: the body modes) learned faster than 0.99 in our
-# trials; a 128x128 network.
 _PPO_FULL = PPOPreset(
     name="ppo-full",
     timesteps=8_000_000,
@@ -329,8 +336,16 @@ _PRESET_LIST: tuple[Preset, ...] = (
     # What a production car could run: the sensors, a 10-point front preview over 3 m
     # and the rear wheels' road remembered from it, with ppo-full's PPO settings. About
     # 10 minutes on 2 cores.
+    # The main command's recipe: ppo-full's PPO with a longer horizon (gamma 0.99,
+    # lambda 0.98: a softer damper's comfort comes at once, its cost in wheel and body
+    # motion later), as a residual on the realistic observation. About 10 minutes.
     dataclasses.replace(
-        _PPO_FULL, name="ppo-default", timesteps=6_000_000, **_realistic_residual()
+        _PPO_FULL,
+        name="ppo-default",
+        timesteps=5_000_000,
+        gamma=0.99,
+        gae_lambda=0.98,
+        **_realistic_residual(),
     ),
     _PPO_FULL,
     # One policy for many roads (models/ppo-general): the realistic observation, the
