@@ -1,13 +1,19 @@
-"""The trial recipes of docs/training.md's table, as train.py presets.
+"""The trial recipes of docs/training.md's tables, as train.py presets.
 
 Each trial is a preset varied with ``dataclasses.replace``; this registers them and
 runs train.py's command line with them, e.g.
 
-    python results/trials/trial_presets.py --preset res-a --timesteps 6000000 \\
-        --eval-freq 1000000 --run-dir runs/trial-res-a
+    python results/trials/trial_presets.py --preset res-bl-chg-g99l98 --timesteps 4000000 \\
+        --eval-freq 500000 --run-dir runs/trial-res-bl-chg-g99l98
 
-The runs' ``config.json`` (every hyperparameter), ``validation.csv`` and final
-evaluation are kept beside this file, one directory per trial.
+The runs' ``config.json`` (every hyperparameter), ``validation.csv`` and, for the runs
+that finished, the final evaluation are kept beside this file, one directory per trial.
+
+The first trials (``res-a`` ... ``cq-est``) vary the first residual recipe, ``V1``
+below (``ppo-default`` and ``sac-default`` until the input-driven baseline): a residual
+over preview_lqr_kf seeing the law's command, on the plain reward, PPO at gamma 0.98.
+The later ones (``res-bl`` ...) add the baseline (``residual_baseline``), the command's
+change (``residual_observe="change"``) and the horizon, which became ``ppo-default``.
 """
 
 from __future__ import annotations
@@ -18,19 +24,47 @@ import sys
 from roadenv.training import cli, presets
 from roadenv.training.presets import REALISTIC_ENV, get_preset
 
-_PPO = get_preset("ppo-default")
-_SAC = get_preset("sac-default")
-_CROSSQ = get_preset("crossq-default")
+_V1 = {"residual": "preview_lqr_kf", "residual_scale": 0.5, "env": dict(REALISTIC_ENV)}
+_PPO = dataclasses.replace(get_preset("ppo-full"), name="ppo-v1", timesteps=6_000_000, **_V1)
+_SAC = dataclasses.replace(get_preset("sac-full"), name="sac-v1", **_V1)
+_CROSSQ = dataclasses.replace(
+    get_preset("crossq-default"), residual_observe="command", residual_baseline=False, **_V1
+)
+_BL = {"residual_baseline": True}
+_CHG = {"residual_baseline": True, "residual_observe": "change"}
+
+
+def _ppo(name: str, **kw: object) -> presets.PPOPreset:
+    return dataclasses.replace(_PPO, name=name, **kw)  # type: ignore[arg-type]
+
 
 TRIALS = {
-    "res-a": dataclasses.replace(_PPO, name="res-a", residual_scale=1.0, log_std_init=-1.5),
-    "res-b": dataclasses.replace(_PPO, name="res-b"),
-    "res-est": dataclasses.replace(
-        _PPO, name="res-est", residual_scale=1.0, residual_observe="estimate", log_std_init=-1.5
-    ),
+    "res-a": _ppo("res-a", residual_scale=1.0, log_std_init=-1.5),
+    "res-b": _ppo("res-b"),
+    "res-est": _ppo("res-est", residual_scale=1.0, residual_observe="estimate", log_std_init=-1.5),
     "res-sac": dataclasses.replace(_SAC, name="res-sac", residual_scale=1.0),
     "cq-est": dataclasses.replace(
         _CROSSQ, name="cq-est", residual_scale=1.0, residual_observe="estimate"
+    ),
+    # The input-driven baseline, then the command's change, then the horizon.
+    "res-bl": _ppo("res-bl", **_BL),
+    "res-bl-est": _ppo("res-bl-est", **_BL, residual_observe="estimate"),
+    "res-fs2": _ppo("res-fs2", frame_stack=2),
+    "res-bl-fs2": _ppo("res-bl-fs2", **_BL, frame_stack=2),
+    "res-bl-chg": _ppo("res-bl-chg", **_CHG),
+    "res-bl-chg-ls": _ppo("res-bl-chg-ls", **_CHG, log_std_init=-2.0),
+    "res-bl-chg-g90": _ppo("res-bl-chg-g90", **_CHG, gamma=0.9, gae_lambda=0.9),
+    "res-bl-chg-g95": _ppo("res-bl-chg-g95", **_CHG, gamma=0.95, gae_lambda=0.9),
+    "res-bl-chg-g995": _ppo("res-bl-chg-g995", **_CHG, gamma=0.995, gae_lambda=0.95),
+    "res-bl-chg-g99l98": _ppo("res-bl-chg-g99l98", **_CHG, gamma=0.99, gae_lambda=0.98),
+    "res-bl-chg-g995l98": _ppo("res-bl-chg-g995l98", **_CHG, gamma=0.995, gae_lambda=0.98),
+    "res-bl-chg-g998l99": _ppo("res-bl-chg-g998l99", **_CHG, gamma=0.998, gae_lambda=0.99),
+    "res-bl-chg-g99l98-ls15": _ppo(
+        "res-bl-chg-g99l98-ls15", **_CHG, gamma=0.99, gae_lambda=0.98, log_std_init=-1.5
+    ),
+    "sac-bl-chg": dataclasses.replace(_SAC, name="sac-bl-chg", **_CHG),
+    "sac-bl-chg-g995-te8": dataclasses.replace(
+        _SAC, name="sac-bl-chg-g995-te8", **_CHG, gamma=0.995, target_entropy=-8.0
     ),
 }
 for _p in TRIALS.values():

@@ -305,17 +305,15 @@ REALISTIC_ENV: dict[str, Any] = {
 }
 
 
-def _realistic_residual() -> dict[str, Any]:
+def _realistic_residual(**extra: Any) -> dict[str, Any]:
     """The default recipes' observation and law: REALISTIC_ENV, and a residual that
     corrects preview_lqr_kf (the classical law with the same information) by up to
-    +-0.5, seeing the law's command and its change over the last step, trained on the
-    reward minus the law's own on the same roads (a fresh env dict for each preset)."""
+    +-0.5; ``extra`` sets more preset fields (a fresh env dict for each preset)."""
     return {
         "residual": "preview_lqr_kf",
         "residual_scale": 0.5,
-        "residual_observe": "change",
-        "residual_baseline": True,
         "env": dict(REALISTIC_ENV),
+        **extra,
     }
 
 
@@ -338,14 +336,17 @@ _PRESET_LIST: tuple[Preset, ...] = (
     # 10 minutes on 2 cores.
     # The main command's recipe: ppo-full's PPO with a longer horizon (gamma 0.99,
     # lambda 0.98: a softer damper's comfort comes at once, its cost in wheel and body
-    # motion later), as a residual on the realistic observation. About 10 minutes.
+    # motion later), as a residual on the realistic observation. About 10 minutes
+    # (docs/training.md: the trials behind it).
     dataclasses.replace(
         _PPO_FULL,
         name="ppo-default",
         timesteps=5_000_000,
         gamma=0.99,
         gae_lambda=0.98,
-        **_realistic_residual(),
+        # The network also sees the law's command change, and learns on the reward
+        # minus the law's own on the same roads (roadenv.training.baseline).
+        **_realistic_residual(residual_observe="change", residual_baseline=True),
     ),
     _PPO_FULL,
     # One policy for many roads (models/ppo-general): the realistic observation, the
