@@ -7,7 +7,10 @@ drives the env at one speed (C, 70 km/h by default, the realistic observation of
 roads, and prints the mean reward per step, the Wk-weighted RMS body acceleration and
 the RMS dynamic tyre force against the law designed for the driven speed. A better
 score at another design speed shows a timing error of the law's design model (the
-env's damper responds with a lag, ``damper_lag``, that the design omits).
+env's damper responds with a lag, ``damper_lag``, that the design omits). A second
+table drives the law of the driven speed with its command extrapolated k steps ahead
+from its last change, which is what a residual policy that sees that change
+(``residual_observe="change"``) can learn.
 
     python benchmarks/law_design_speed.py [--episodes 16] [--seed 100] \\
         [--speed-kmh 70] [--design 60,65,70,72.5,75,77.5,80,90]
@@ -21,6 +24,7 @@ import sys
 import numpy as np
 
 from agents import make_agent
+from agents.residual import LawMemory, ResidualBase
 from roadenv.envs.config import make_config
 from roadenv.evaluation.rollout import env_for, rollout
 from roadenv.training.presets import REALISTIC_ENV
@@ -46,6 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         env = env_for(args.episodes, driven)
         laws = {v: make_agent(args.law, make_config(**{**driven, "speed_kmh": v})) for v in designs}
         own = make_agent(args.law, make_config(**driven))
+        base = ResidualBase(args.law, make_config(**driven), observe="change")
     except ValueError as exc:
         print(f"law_design_speed: {exc}", file=sys.stderr)
         return 2
@@ -70,7 +75,38 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"| {v:g} | {r:.4f} | {100 * (wk / ref[1] - 1):+.1f} % | {100 * (tyre / ref[2] - 1):+.1f} % |"
         )
+    print()
+    print(
+        f"{args.law} designed for the driven speed, its command extrapolated k steps ahead, "
+        "a = clip(u_t + k (u_t - u_(t-1)), -1, 1) (the change the residual policy sees):"
+    )
+    print("| k | reward/step | Wk RMS vs own design | tyre force vs own design |")
+    print("|---:|---:|---:|---:|")
+    for k in (0.0, 0.5, 1.0, 1.5, 2.0):
+        r, wk, tyre = score(Extrapolated(base, k))
+        print(
+            f"| {k:g} | {r:.4f} | {100 * (wk / ref[1] - 1):+.1f} % | {100 * (tyre / ref[2] - 1):+.1f} % |"
+        )
     return 0
+
+
+class Extrapolated:
+    """A law's command extrapolated ``k`` control steps ahead from its last change
+    (the change is 0 at an episode's first step), clipped to the action range."""
+
+    def __init__(self, base: ResidualBase, k: float) -> None:
+        self.base, self.k = base, float(k)
+        self.observation_names = base.observation_names
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: LawMemory | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, LawMemory]:
+        u, memory = self.base.law_actions(observation, state, episode_start)
+        return np.clip(u + self.k * (u - memory.previous), -1.0, 1.0), memory
 
 
 if __name__ == "__main__":
