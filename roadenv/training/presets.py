@@ -330,35 +330,36 @@ _PPO_FULL = PPOPreset(
 # The recipe of the full-observation policy models/sac (trained 600,000 steps).
 _SAC_FULL = SACPreset(name="sac-full", timesteps=100_000, n_envs=4, train_freq=1, gradient_steps=1)
 
+# The main command's recipe: ppo-full's PPO with a longer horizon (gamma 0.99,
+# lambda 0.98: a softer damper's comfort comes at once, its cost in wheel and body
+# motion later), as a residual on the realistic observation. About 10 minutes
+# (docs/training.md: the trials behind it).
+_PPO_DEFAULT = dataclasses.replace(
+    _PPO_FULL,
+    name="ppo-default",
+    timesteps=5_000_000,
+    gamma=0.99,
+    gae_lambda=0.98,
+    # The network also sees the law's command change, and learns on the reward
+    # minus the law's own on the same roads (roadenv.training.baseline).
+    **_realistic_residual(residual_observe="change", residual_baseline=True),
+)
+
 _PRESET_LIST: tuple[Preset, ...] = (
     # What a production car could run: the sensors, a 10-point front preview over 3 m
     # and the rear wheels' road remembered from it, with ppo-full's PPO settings. About
     # 10 minutes on 2 cores.
-    # The main command's recipe: ppo-full's PPO with a longer horizon (gamma 0.99,
-    # lambda 0.98: a softer damper's comfort comes at once, its cost in wheel and body
-    # motion later), as a residual on the realistic observation. About 10 minutes
-    # (docs/training.md: the trials behind it).
-    dataclasses.replace(
-        _PPO_FULL,
-        name="ppo-default",
-        timesteps=5_000_000,
-        gamma=0.99,
-        gae_lambda=0.98,
-        # The network also sees the law's command change, and learns on the reward
-        # minus the law's own on the same roads (roadenv.training.baseline).
-        **_realistic_residual(residual_observe="change", residual_baseline=True),
-    ),
+    _PPO_DEFAULT,
     _PPO_FULL,
     # One policy for many roads (models/ppo-general): the realistic observation, the
     # class drawn from B, C and D, the speed from 40 to 110 km/h and the payload from 0
     # to 300 kg each episode. The residual's law is designed once, for the middle of the
-    # range (class C, 75 km/h): the policy does not observe the speed. ppo-full's PPO
-    # settings; about 12 minutes on 2 cores.
+    # range (class C, 75 km/h): the policy does not observe the speed. ppo-default's
+    # recipe for 8 M steps; about 14 minutes on 2 cores.
     dataclasses.replace(
-        _PPO_FULL,
+        _PPO_DEFAULT,
         name="ppo-general",
-        residual="preview_lqr_kf",
-        residual_scale=0.5,
+        timesteps=8_000_000,
         residual_env={"road_class": "C", "speed_kmh": 75.0, "payload_kg": 0.0},
         env={
             **REALISTIC_ENV,
