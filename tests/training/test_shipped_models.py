@@ -56,12 +56,12 @@ def test_shipped_policy_meets_the_issue_targets(name: str, algo: str) -> None:
     assert check.reward > check.reward_best_classical, check
 
 
-def test_the_default_policy_meets_its_targets_and_stays_within_1pc_of_its_law() -> None:
+def test_the_default_policy_meets_its_four_targets() -> None:
     """models/ppo (the median of the five ppo-default seeds in models/ppo-seeds: the
     realistic observation, a residual over preview_lqr_kf) on the 50 test roads at
     C 70 km/h: Wk -15 % or better, tyre load at most +5 %, no more bump contacts than
-    passive, and a reward within 1 % of preview_lqr_kf's (the README's claim: issue
-    12's bar, a better reward than the law, is not met)."""
+    passive, and a better reward than preview_lqr_kf, the law with its information
+    (the README: -0.716 against -0.724, 1.1 % better; asserted at 0.5 % or more)."""
     from agents import make_agent
     from roadenv.training.evaluation import target_check
     from roadenv.training.presets import REALISTIC_ENV
@@ -78,7 +78,8 @@ def test_the_default_policy_meets_its_targets_and_stays_within_1pc_of_its_law() 
     assert check.comfort_pct <= -15.0, check
     assert check.tyre_pct <= 5.0, check
     assert check.bump_contacts <= check.bump_contacts_passive, check
-    assert check.reward >= 1.01 * check.reward_best_classical, check
+    # Rewards are negative: 0.5 % better than the law's is 0.995 times it, or above.
+    assert check.reward >= 0.995 * check.reward_best_classical, check
 
 
 def test_the_general_policy_scores_as_the_readme_says() -> None:
