@@ -66,6 +66,8 @@ TRIALS = {
     "sac-bl-chg-g995-te8": dataclasses.replace(
         _SAC, name="sac-bl-chg-g995-te8", **_CHG, gamma=0.995, target_entropy=-8.0
     ),
+    "cq-bl-chg": dataclasses.replace(_CROSSQ, name="cq-bl-chg", **_CHG),
+    "tqc-bl-chg": dataclasses.replace(get_preset("tqc-default"), name="tqc-bl-chg", **_CHG),
 }
 for _p in TRIALS.values():
     assert _p.env == REALISTIC_ENV
