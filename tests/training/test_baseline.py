@@ -93,3 +93,32 @@ def test_bad_specs_are_refused() -> None:
         LawBaselineVecEnv(foreign, base)
     with pytest.raises(RuntimeError, match="reset"):
         LawBaselineVecEnv(VecMonitor(inner), base).step_async(np.zeros((1, 4), np.float32))
+
+
+def test_a_baseline_run_trains_logs_true_rewards_and_resumes(tmp_path) -> None:
+    """Through train(): the episodes it logs carry the true reward (about the law's,
+    not the shaped one near 0), and a resumed run goes on with the baseline."""
+    import csv
+
+    from roadenv.training import RunOptions, make_train_config, train
+
+    preset = dataclasses.replace(
+        get_preset("ppo-fast"),
+        name="ppo-baseline-test",
+        residual=LAW,
+        residual_scale=0.5,
+        residual_observe="change",
+        residual_baseline=True,
+        env=SHORT,
+    )
+    cfg = make_train_config("ppo", "ppo-fast", timesteps=1024, n_envs=4)
+    cfg = dataclasses.replace(cfg, preset=preset, env_kwargs=dict(SHORT))
+    quiet = RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0)
+    run = tmp_path / "run"
+    train(cfg, quiet, run)
+    res = train(dataclasses.replace(cfg, timesteps=2048), quiet, run, resume=True)
+    assert res.num_timesteps == 2048 and res.session_timesteps == 1024
+    rows = list(csv.DictReader((run / "episodes.csv").open()))
+    per_step = np.array([float(r["reward_per_step"]) for r in rows])
+    assert len(rows) >= 2048 // 50 - 4  # 50-step episodes (those in progress at the stop restart)
+    assert np.all(per_step < -0.2), per_step  # the true reward: the shaped one is near 0
