@@ -23,7 +23,7 @@ import dataclasses
 import hashlib
 import json
 import platform
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -229,8 +229,47 @@ class TrainConfig:
 
     def digest(self) -> str:
         """A short hash of :meth:`to_dict` (stored with every checkpoint)."""
-        text = json.dumps(self.to_dict(), sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        return _digest(self.to_dict())
+
+    def digests(self, saved_keys: Iterable[str] | None = None) -> set[str]:
+        """The digests a checkpoint of this config may carry: :meth:`digest`, and, for
+        a run saved before some hyperparameters existed (``saved_keys``: the ones its
+        ``config.json`` holds), the digest without the others while each has its
+        default, so such a run still resumes."""
+        out = {self.digest()}
+        if saved_keys is None:
+            return out
+        keep = set(saved_keys)
+        doc = self.to_dict()
+        hyper = doc["hyperparameters"]
+        defaults = _field_defaults(type(self.preset))
+        later = [k for k in hyper if k not in keep]
+        if all(k in defaults and _plain_default(defaults[k]) == hyper[k] for k in later):
+            for k in later:
+                del hyper[k]
+            out.add(_digest(doc))
+        return out
+
+
+def _field_defaults(cls: type) -> dict[str, Any]:
+    """A preset class's field defaults (default factories called)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.default is not dataclasses.MISSING:
+            out[f.name] = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            out[f.name] = f.default_factory()
+    return out
+
+
+def _plain_default(value: Any) -> Any:
+    """A default as ``preset_to_dict`` writes it (tuples as lists)."""
+    return json.loads(json.dumps(value, default=list))
+
+
+def _digest(doc: dict[str, Any]) -> str:
+    text = json.dumps(doc, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 @dataclass(frozen=True)

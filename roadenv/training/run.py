@@ -404,8 +404,9 @@ def train(
         history = _budget_history(saved_doc)
         # A checkpoint matches this config at the current or any earlier budget.
         accepted = {
-            dataclasses.replace(config, timesteps=t).digest()
+            d
             for t in (config.timesteps, saved.timesteps, *history)
+            for d in dataclasses.replace(config, timesteps=t).digests(saved_doc["hyperparameters"])
         }
         ckpt = ck.latest_checkpoint(run)
         if ckpt.state.get("config_digest") not in accepted:

@@ -26,3 +26,29 @@ def test_a_linear_schedule_decays_the_learning_rate_to_zero() -> None:
     assert lr(0.0) == 0.0
     assert lr(-0.01) == 0.0  # never negative past the end of the budget
     assert isinstance(get_preset("ppo-default").sb3_kwargs()["learning_rate"], float)
+
+
+def test_a_run_saved_before_a_new_field_keeps_its_digest() -> None:
+    """A config.json written before a hyperparameter existed (here residual_baseline)
+    resumes: its digest is one of the config's digests while the field has its
+    default, and not once the field is set away from it."""
+    import dataclasses
+    import hashlib
+    import json
+
+    from roadenv.training import make_train_config
+
+    cfg = make_train_config("ppo", "ppo-fast", timesteps=1024, n_envs=4)
+    doc = cfg.to_dict()
+    del doc["hyperparameters"]["residual_baseline"]
+    old = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
+    saved_keys = list(doc["hyperparameters"])
+    assert old != cfg.digest()
+    assert cfg.digests() == {cfg.digest()}
+    assert cfg.digests(saved_keys) == {cfg.digest(), old}
+    changed = dataclasses.replace(
+        cfg,
+        preset=dataclasses.replace(cfg.preset, residual="skyhook", residual_baseline=True),
+    )
+    assert old not in changed.digests(saved_keys)
+    assert changed.digests(saved_keys) == {changed.digest()}
