@@ -148,6 +148,12 @@ class ResidualBase:
             deterministic=True,
         )
         actions = np.asarray(actions, dtype=np.float32)
+        if state is not None and np.shape(state.command) != actions.shape:
+            raise ValueError(
+                f"state: the law's memory holds commands of shape {np.shape(state.command)}, "
+                f"these observations give {actions.shape}; pass the state returned for the "
+                "same batch of envs (or None to start)"
+            )
         previous = actions.copy() if state is None else np.array(state.command, copy=True)
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool).reshape(-1)

@@ -262,7 +262,7 @@ def seed_group_versus(
     others: Mapping[str, np.ndarray],
     n_resamples: int = SEED_RESAMPLES,
 ) -> dict[str, SeedAggregate | None]:
-    """A seed group's mean reward against each other agent, paired on the roads.
+    """A seed group's mean reward against each single-run agent, paired on the roads.
 
     Per other agent, the (runs, roads) mean rewards go to
     :func:`~roadenv.evaluation.aggregate.aggregate_seeds` with that agent's rewards on

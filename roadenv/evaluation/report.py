@@ -29,7 +29,7 @@ runs on each road, and, under the agent in each condition, the aggregation over 
 ``iqm`` is the interquartile mean over runs of each run's mean over the roads,
 ``ci95_seeds`` its 95 % bootstrap interval (runs and roads resampled), and
 ``ci95_seeds_mean`` the same interval of the mean over runs, and ``reward_versus``
-the % change of the group's mean reward against each other agent on the same roads
+the % change of the group's mean reward against each single-run agent on the same roads
 (positive: better), with its paired interval
 (:func:`roadenv.evaluation.harness.seed_group_versus`). In ``results.csv`` the
 evaluation's rows then have the columns ``seeds, iqm, iqm_ci95_lo, iqm_ci95_hi``
@@ -332,7 +332,7 @@ def seed_group_markdown(result: EvaluationResult, c: ConditionResult, name: str)
     if versus:
         lines += [
             "",
-            f"{result.display_name(name)}'s reward against each agent on the same roads: the "
+            f"{result.display_name(name)}'s reward against each single-run agent on the same roads: the "
             "change of the mean reward per step in % (positive: better), IQM over the runs "
             "with its 95 % bootstrap interval, paired (each resample draws the runs and "
             "one set of roads for both agents):",

@@ -13,9 +13,16 @@ steps for the same envs, so both draw the same next roads. The training reward b
 
     r_t - b_t,   b_t = the law's reward at step t on the same road,
 
-and ``b_t`` depends on the road and the law only, never on the policy's actions, so
-the return changes by a policy-independent amount and the best policy is unchanged
-(the law's own terminal penalty, should the law alone fail, is left out of ``b_t``).
+and ``b_t`` depends on the road and the law only, never on the policy's actions. While
+the policy does not end its episodes early, the return then changes by a
+policy-independent amount and the best policy is unchanged (the law's own terminal
+penalty, should the law alone fail, is left out of ``b_t``). An episode the policy
+ends early (a wheel off the road, a bump stop overrun) also drops the remaining
+``-b_t``: the shaped return prices that end at the env's terminal penalty plus the
+law's cost of the remaining steps, so it discourages early ends more than the true
+reward does. On roads where the law's cost per step exceeds the terminal penalty
+(class E, or D at high speed with the law designed for C) the two objectives differ;
+at the default condition (C, 70 km/h) no episode ends early.
 What the learner sees per step is the policy's gain over the law, free of most of the
 road's spread. Evaluation, validation and the logged training episodes
 (``episodes.csv``, which the VecMonitor inside this wrapper records) use the true reward.

@@ -355,7 +355,7 @@ _PRESET_LIST: tuple[Preset, ...] = (
     # class drawn from B, C and D, the speed from 40 to 110 km/h and the payload from 0
     # to 300 kg each episode. The residual's law is designed once, for the middle of the
     # range (class C, 75 km/h): the policy does not observe the speed. ppo-default's
-    # recipe for 8 M steps; about 14 minutes on 2 cores.
+    # recipe for 8 M steps; about 15 minutes on 2 cores.
     dataclasses.replace(
         _PPO_DEFAULT,
         name="ppo-general",

@@ -1,9 +1,10 @@
 """The input-driven reward baseline (roadenv.training.baseline).
 
 What must hold: the shadow core sees the training roads exactly (a zero residual, which
-is the law, earns a shaped reward of exactly zero, through episode ends and new roads);
-the subtracted amount never depends on the policy's actions (so the best policy is
-unchanged); the monitored episodes keep the true reward; bad specs are refused.
+is the law, earns a shaped reward of exactly zero, through episode ends and new roads,
+and early terminations keep the roads in step); the subtracted amount never depends on
+the policy's actions; the monitored episodes keep the true reward; a fresh and a
+resumed run train on it; bad specs are refused.
 """
 
 from __future__ import annotations
@@ -118,7 +119,36 @@ def test_a_baseline_run_trains_logs_true_rewards_and_resumes(tmp_path) -> None:
     train(cfg, quiet, run)
     res = train(dataclasses.replace(cfg, timesteps=2048), quiet, run, resume=True)
     assert res.num_timesteps == 2048 and res.session_timesteps == 1024
+    # The env a fresh run and a resumed one (restored RNG streams) train on.
+    from roadenv.training.run import _base_env, env_rng_states, make_training_env
+
+    fresh = make_training_env(cfg)
+    assert isinstance(fresh.venv, LawBaselineVecEnv)
+    assert isinstance(_base_env(cfg, env_rng_states(fresh)), LawBaselineVecEnv)
     rows = list(csv.DictReader((run / "episodes.csv").open()))
     per_step = np.array([float(r["reward_per_step"]) for r in rows])
     assert len(rows) >= 2048 // 50 - 4  # 50-step episodes (those in progress at the stop restart)
     assert np.all(per_step < -0.2), per_step  # the true reward: the shaped one is near 0
+
+
+def test_the_shadow_keeps_the_roads_through_early_terminations() -> None:
+    """Class E at 100 km/h with a residual of +-2 driving the dampers to their ends:
+    the training env's episodes end early (wheels lift off), the law's do not, and the
+    shadow still resets with them and draws the same roads, step for step."""
+    from roadenv.envs import core as ec
+
+    rough = {**SHORT, "episode_seconds": 2.0, "road_class": "E", "speed_kmh": 100.0}
+    inner = make_sb3_vec_env(4, seed=3, monitor=False, **rough)
+    base = ResidualBase(LAW, inner, scale=2.0)
+    env = LawBaselineVecEnv(VecMonitor(ResidualVecEnv(inner, base)), base)
+    env.reset()
+    rng = np.random.default_rng(0)
+    early = 0
+    for _ in range(600):
+        _, _, done, info = env.step(rng.choice([-1.0, 1.0], size=(4, 4)).astype(np.float32))
+        early += sum(not info[i]["TimeLimit.truncated"] for i in np.flatnonzero(done))
+        steps = (env.shadow.counters[:, ec.K_STEP], inner.core.counters[:, ec.K_STEP])
+        np.testing.assert_array_equal(*steps)
+        np.testing.assert_array_equal(env.shadow.road, inner.core.road)
+        np.testing.assert_array_equal(env.shadow.start, inner.core.start)
+    assert early >= 3

@@ -179,3 +179,16 @@ def test_the_preset_fields_round_trip_through_config_json() -> None:
     assert back == p
     with pytest.raises(ValueError, match="residual_env"):
         preset_from_dict("sac", {**preset_to_dict(p), "residual_env": [1]})
+
+
+def test_a_memory_of_another_batch_is_refused() -> None:
+    """A memoryless law's residual memory (its last command) fits one batch only (a
+    Kalman law's own state refuses another batch first, in its own words)."""
+    inner = make_sb3_vec_env(3, seed=0, monitor=False, **SHORT)
+    base = ResidualBase("skyhook", inner, scale=0.5, observe="change")
+    obs = inner.reset()
+    _, memory = base.law_actions(obs, None, np.ones(3, dtype=bool))
+    with pytest.raises(
+        ValueError, match=r"state: the law's memory holds commands of shape \(3, 4\)"
+    ):
+        base.law_actions(obs[:2], memory, None)
