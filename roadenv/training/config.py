@@ -33,6 +33,7 @@ from roadenv.training.presets import (
     DEFAULT_PRESET,
     Preset,
     get_preset,
+    preset_defaults,
     preset_from_dict,
     preset_to_dict,
 )
@@ -242,29 +243,13 @@ class TrainConfig:
         keep = set(saved_keys)
         doc = self.to_dict()
         hyper = doc["hyperparameters"]
-        defaults = _field_defaults(type(self.preset))
+        defaults = preset_defaults(type(self.preset))
         later = [k for k in hyper if k not in keep]
-        if all(k in defaults and _plain_default(defaults[k]) == hyper[k] for k in later):
+        if all(k in defaults and defaults[k] == hyper[k] for k in later):
             for k in later:
                 del hyper[k]
             out.add(_digest(doc))
         return out
-
-
-def _field_defaults(cls: type) -> dict[str, Any]:
-    """A preset class's field defaults (default factories called)."""
-    out: dict[str, Any] = {}
-    for f in dataclasses.fields(cls):
-        if f.default is not dataclasses.MISSING:
-            out[f.name] = f.default
-        elif f.default_factory is not dataclasses.MISSING:
-            out[f.name] = f.default_factory()
-    return out
-
-
-def _plain_default(value: Any) -> Any:
-    """A default as ``preset_to_dict`` writes it (tuples as lists)."""
-    return json.loads(json.dumps(value, default=list))
 
 
 def _digest(doc: dict[str, Any]) -> str:

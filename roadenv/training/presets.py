@@ -108,9 +108,9 @@ class PPOPreset:
     residual: str | None = None
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    residual_observe: str = (
-        "command"  # command | estimate (+ Kalman estimate) | change (+ its change)
-    )
+    # What the network sees besides the observation: the law's command (command), also
+    # its Kalman estimate (estimate), or also the command's change (change).
+    residual_observe: str = "command"
     # Train on the reward minus the residual's law's reward on the same road (an
     # input-driven baseline: roadenv.training.baseline); evaluation keeps the true reward.
     residual_baseline: bool = False
@@ -191,9 +191,7 @@ class SACPreset:
     residual: str | None = None
     residual_scale: float = 1.0
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    residual_observe: str = (
-        "command"  # command | estimate (+ Kalman estimate) | change (+ its change)
-    )
+    residual_observe: str = "command"  # as PPOPreset.residual_observe
     residual_baseline: bool = False  # as PPOPreset.residual_baseline
 
     @property
@@ -347,8 +345,7 @@ _PPO_DEFAULT = dataclasses.replace(
 
 _PRESET_LIST: tuple[Preset, ...] = (
     # What a production car could run: the sensors, a 10-point front preview over 3 m
-    # and the rear wheels' road remembered from it, with ppo-full's PPO settings. About
-    # 10 minutes on 2 cores.
+    # and the rear wheels' road remembered from it (the recipe: _PPO_DEFAULT above).
     _PPO_DEFAULT,
     _PPO_FULL,
     # One policy for many roads (models/ppo-general): the realistic observation, the
@@ -371,7 +368,8 @@ _PRESET_LIST: tuple[Preset, ...] = (
     ),
     # A quick look (about 20 s): the old small setting, 16 envs x 256 steps.
     PPOPreset(name="ppo-fast", timesteps=200_000, n_envs=16, log_std_init=-1.0),
-    # ppo-default's observation and residual, on SAC: about 10 minutes on 2 cores.
+    # ppo-default's observation and law on SAC, as the first residual recipe (the law's
+    # command only, no baseline), with which its seeds were measured: about 10 minutes.
     dataclasses.replace(_SAC_FULL, name="sac-default", **_realistic_residual()),
     _SAC_FULL,
     SACPreset(
@@ -408,6 +406,23 @@ def get_preset(name: str) -> Preset:
 def preset_to_dict(preset: Preset) -> dict[str, Any]:
     """A JSON-ready dict of every field (tuples as lists)."""
     return {k: _plain(v) for k, v in dataclasses.asdict(preset).items()}
+
+
+def preset_defaults(cls: type[Preset]) -> dict[str, Any]:
+    """The defaults of a preset class's fields, as :func:`preset_to_dict` writes them
+    (fields without a default, such as ``name``, are left out)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.default is not dataclasses.MISSING:
+            value = f.default
+        elif f.default_factory is not dataclasses.MISSING:
+            value = f.default_factory()
+        else:
+            continue
+        out[f.name] = _plain(
+            dataclasses.asdict(value) if dataclasses.is_dataclass(value) else value
+        )
+    return out
 
 
 def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
