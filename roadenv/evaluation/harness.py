@@ -269,21 +269,22 @@ def seed_group_versus(
     the same roads as the reference: each run's value is the % change of its mean
     reward against the agent's (rewards are negative costs, so a positive change is a
     better reward), and every resample draws the runs and one set of roads for both
-    (``road_resampling="shared"``). So the interval holds the spread over runs and the
+    (:data:`SEED_ROAD_RESAMPLING`). So the interval holds the spread over runs and the
     roads' effect on the difference, not the road-to-road spread both agents share:
     its lower end above 0 says the group beats the agent at 95 %. None for an agent
     with a non-finite reward.
     """
     values = np.stack([per["mean_reward"] for per in runs.values()])
+    finite = bool(np.all(np.isfinite(values)))
     out: dict[str, SeedAggregate | None] = {}
     for name, ref in others.items():
-        ok = np.all(np.isfinite(values)) and np.all(np.isfinite(ref)) and np.mean(ref) != 0
+        ok = finite and np.all(np.isfinite(ref)) and np.mean(ref) != 0
         out[name] = (
             aggregate_seeds(
                 values,
                 np.asarray(ref, dtype=np.float64),
                 n_resamples=n_resamples,
-                road_resampling="shared",
+                road_resampling=SEED_ROAD_RESAMPLING,
                 seed=SEED_BOOTSTRAP_SEED,
             )
             if ok
