@@ -153,6 +153,9 @@ class Controller:
     name: str = "controller"
     reads: tuple[str, ...] = ()
     default_env_options: dict[str, Any] = {"obs_mode": "sensors"}
+    #: Designed for one speed (a road register): on an env that draws the speed and
+    #: observes it, :func:`agents.make_agent` schedules it (:mod:`agents.schedule`).
+    speed_dependent: bool = False
 
     def __init__(self, env: LayoutSource) -> None:
         names, config = resolve_layout(env)

@@ -288,7 +288,7 @@ def intra_step_impulse(config: RideConfig, a: float, speed: float) -> np.ndarray
     return p.tyre_stiffness / p.unsprung_mass * math.sqrt(var)
 
 
-@functools.lru_cache(maxsize=8)
+@functools.lru_cache(maxsize=32)  # a speed schedule's designs (agents.schedule)
 def _cached_kalman(config: RideConfig, names: tuple[str, ...], force_noise: float) -> KalmanDesign:
     return design_kalman(config, names, force_noise)
 
@@ -315,6 +315,7 @@ class KalmanLaw(Controller):
 
     reads = (*MEASURED, *corner_channels("damping"))
     default_env_options: dict[str, Any] = {"obs_mode": "sensors"}
+    speed_dependent = True
 
     def __init__(self, env: LayoutSource, comfort_gain: float, control_weight: float) -> None:
         names, _ = resolve_layout(env)

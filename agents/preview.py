@@ -668,6 +668,7 @@ class PreviewLQR(ClippedOptimalLaw):
     """
 
     name = "preview_lqr"
+    speed_dependent = True
     reads = (*STATE_NAMES, *corner_channels("road"))
     default_env_options: dict[str, Any] = {
         "obs_mode": "full",

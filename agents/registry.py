@@ -8,10 +8,11 @@ from pathlib import Path
 from typing import Any
 
 from agents import laws
-from agents.base import Controller, LayoutSource
+from agents.base import Controller, LayoutSource, resolve_layout
 from agents.kalman import LQRKF, PreviewLQRKF
 from agents.lqr import ClippedLQR
 from agents.preview import PreviewLQR
+from agents.schedule import ScheduledLaw, is_scheduled
 
 #: Where ``roadenv tune`` writes the tuned gains and :func:`make_agent` reads them.
 TUNED_GAINS_PATH = Path(__file__).with_name("tuned_gains.json")
@@ -103,6 +104,10 @@ def make_agent(name: str, env: LayoutSource, *, tuned: bool = True, **gains: Any
             class defaults (False).
         **gains: law parameters (see :data:`GAIN_NAMES`); they override the tuned ones.
 
+    A law designed for one speed (``preview_lqr``, ``lqr_kf``, ``preview_lqr_kf``) bound
+    to an env that draws its speed from a range and observes it (``observe_speed=True``)
+    is scheduled on the speed: a :class:`agents.schedule.ScheduledLaw`.
+
     Raises:
         ValueError: unknown agent name, a bad parameter value, or a layout without a
             channel the law reads (naming it and the options that provide it).
@@ -121,4 +126,7 @@ def make_agent(name: str, env: LayoutSource, *, tuned: bool = True, **gains: Any
     if tuned and valid:
         kwargs.update({k: v for k, v in tuned_gains().get(name, {}).items() if k in valid})
     kwargs.update(gains)
-    return AGENTS[name](env, **kwargs)
+    cls = AGENTS[name]
+    if cls.speed_dependent and is_scheduled(resolve_layout(env)[1]):
+        return ScheduledLaw(cls, env, **kwargs)
+    return cls(env, **kwargs)

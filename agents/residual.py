@@ -33,6 +33,7 @@ import numpy as np
 
 from agents.base import LayoutSource, resolve_layout
 from agents.registry import check_agent_name, make_agent
+from agents.schedule import ScheduledLaw
 from roadenv.vehicle.params import CORNERS
 
 #: Channels appended to the observation the network sees: the law's command per corner.
@@ -110,6 +111,11 @@ class ResidualBase:
         names = list(RESIDUAL_CHANNELS)
         if observe == "estimate":
             new_state = getattr(self.law, "new_state", None)
+            if isinstance(self.law, ScheduledLaw):
+                raise ValueError(
+                    f"residual_observe='estimate' needs a law designed for one speed; the "
+                    f"{law!r} scheduled on the speed has an estimate whose size changes with it"
+                )
             if new_state is None:
                 raise ValueError(
                     f"residual_observe='estimate' needs a law with a state estimate "

@@ -197,8 +197,9 @@ def fixed_speed(config: RideConfig, owner: str) -> float:
     """The configuration's speed [m/s]; a speed drawn from a range is refused.
 
     A law with a road register (or a road model) is designed for one speed: the
-    preview is sampled in space, the register runs in time. The observation does not
-    give the episode's speed, so a design per episode is not possible.
+    preview is sampled in space, the register runs in time. Without the ``speed``
+    channel (``observe_speed``) the observation does not give the episode's speed, so
+    the law cannot pick a design per episode; with it, :mod:`agents.schedule` does.
     """
     lo, hi = config.speed_range_kmh
     if hi > lo:
@@ -206,6 +207,7 @@ def fixed_speed(config: RideConfig, owner: str) -> float:
             f"{owner}: designed for one speed (its road register runs at the control rate, "
             f"the preview is sampled in space); the env draws speed_kmh from ({lo:g}, {hi:g}) "
             "and the observation does not give the episode's speed; bind it to an env with "
-            "a fixed speed_kmh"
+            "a fixed speed_kmh, or with observe_speed=True for a law scheduled on the speed "
+            "(agents.schedule)"
         )
     return lo / 3.6

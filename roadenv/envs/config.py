@@ -185,6 +185,7 @@ class RideConfig:
     preview_points: int = 0  # road heights ahead of each front wheel (0 = no preview)
     preview_distance: float = 5.0  # preview reach ahead of each previewed wheel [m]
     preview_rear: bool = False  # also preview ahead of each rear wheel (needs preview_points)
+    observe_speed: bool = False  # append the episode's forward speed [m/s] (a speedometer)
     sensor_noise: float = 0.0  # Gaussian noise std as a fraction of each channel's scale
     # --- reward and episode end ---------------------------------------------------------
     reward: RewardWeights = field(default_factory=RewardWeights)
@@ -222,6 +223,7 @@ class RideConfig:
         check_in_range("preview_points", self.preview_points, 0, 1000)
         check_in_range("preview_distance", self.preview_distance, 0.0, 100.0, lo_open=True)
         check_bool("preview_rear", self.preview_rear)
+        check_bool("observe_speed", self.observe_speed)
         if self.preview_rear and self.preview_points == 0:
             raise ValueError("preview_rear=True needs preview_points >= 1, got preview_points=0")
         check_in_range("sensor_noise", self.sensor_noise, 0.0, 10.0)

@@ -115,8 +115,9 @@ K_STEP, K_AIRBORNE = 0, 1
     C_PREVIEW_REAR,
     C_NOISE,
     C_TERMINAL,
-) = range(25)
-N_CONST = 25
+    C_OBS_SPEED,
+) = range(26)
+N_CONST = 26
 
 #: Penalty per remaining control step when an episode terminates on a physical failure:
 #: three times the nominal passive cost per step, so that ending an episode early never
@@ -190,6 +191,8 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
                 xr = xa - k[C_WHEELBASE]
                 o[base + 2 * n_prev + j] = track_at(road[b, 0], k[C_DX], xr)
                 o[base + 3 * n_prev + j] = track_at(road[b, 1], k[C_DX], xr)
+    if k[C_OBS_SPEED] != 0.0:  # the last channel (SPEED_CHANNEL)
+        o[o.shape[0] - 1] = pos[b, 1]
 
 
 @nb.njit(cache=True, inline="always")
@@ -486,6 +489,7 @@ class RideCore:
         k[C_PREVIEW_REAR] = 1.0 if cfg.preview_rear else 0.0
         k[C_NOISE] = cfg.sensor_noise
         k[C_TERMINAL] = TERMINAL_PENALTY_PER_STEP
+        k[C_OBS_SPEED] = 1.0 if cfg.observe_speed else 0.0
         return k
 
     @property

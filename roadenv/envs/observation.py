@@ -10,7 +10,8 @@ Layouts (see the env card in :class:`roadenv.envs.RoadRideEnv`):
 - ``sensors``: what a production semi-active car measures (22 channels);
 - ``full``: the whole state of the episode, then the comfort filter's states;
 - either followed by ``preview_points`` road heights ahead of each front wheel
-  (left, then right) and, with ``preview_rear``, ahead of each rear wheel.
+  (left, then right) and, with ``preview_rear``, ahead of each rear wheel;
+- and, with ``observe_speed``, by the episode's forward speed (``speed``, m/s).
 """
 
 from __future__ import annotations
@@ -65,8 +66,14 @@ LAYOUT_OPTIONS: tuple[str, ...] = (
     "preview_points",
     "preview_distance",
     "preview_rear",
+    "observe_speed",
     "control_hz",
 )
+
+#: The ``observe_speed`` channel, last in either layout: the episode's forward speed,
+#: which every car measures (noise-free: a speedometer's error is far below the
+#: ``sensors`` noise scales, and the speed is constant over an episode).
+SPEED_CHANNEL: Channel = ("speed", "m/s", 0.0)
 
 
 def _index(channels: tuple[Channel, ...], name: str) -> int:
@@ -113,7 +120,8 @@ def observation_channels(config: RideConfig) -> tuple[Channel, ...]:
         if config.obs_mode == "full"
         else SENSOR_CHANNELS
     )
-    return base + preview_channels(config.preview_points, config.preview_rear)
+    speed = (SPEED_CHANNEL,) if config.observe_speed else ()
+    return base + preview_channels(config.preview_points, config.preview_rear) + speed
 
 
 def observation_names(config: RideConfig) -> tuple[str, ...]:
@@ -139,6 +147,8 @@ def channel_source(name: str) -> str:
             return f"{need}, preview_rear=True" if side.startswith("rear") else need
     if name.startswith("comfort_filter_"):
         return "obs_mode='full'"
+    if name == SPEED_CHANNEL[0]:
+        return "observe_speed=True"
     in_sensors, in_full = name in _SENSOR_NAMES, name in _FULL_NAMES
     if in_sensors and in_full:
         return "obs_mode='sensors' or 'full'"

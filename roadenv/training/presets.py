@@ -348,18 +348,19 @@ _PRESET_LIST: tuple[Preset, ...] = (
     # and the rear wheels' road remembered from it (the recipe: _PPO_DEFAULT above).
     _PPO_DEFAULT,
     _PPO_FULL,
-    # One policy for many roads (models/ppo-general): the realistic observation, the
-    # class drawn from B, C and D, the speed from 40 to 110 km/h and the payload from 0
-    # to 300 kg each episode. The residual's law is designed once, for the middle of the
-    # range (class C, 75 km/h): the policy does not observe the speed. ppo-default's
-    # recipe for 8 M steps; about 15 minutes on 2 cores.
+    # One policy for many roads (models/ppo-general): the realistic observation and the
+    # episode's speed (a speedometer), the class drawn from B, C and D, the speed from
+    # 40 to 110 km/h and the payload from 0 to 300 kg each episode. The residual's law
+    # is scheduled on the observed speed (agents.schedule: designed every 5 km/h, class
+    # C, no payload). ppo-default's recipe for 8 M steps; about 20 minutes on 2 cores.
     dataclasses.replace(
         _PPO_DEFAULT,
         name="ppo-general",
         timesteps=8_000_000,
-        residual_env={"road_class": "C", "speed_kmh": 75.0, "payload_kg": 0.0},
+        residual_env={"road_class": "C", "payload_kg": 0.0},
         env={
             **REALISTIC_ENV,
+            "observe_speed": True,
             # Lists, as config.json holds them (a preset round-trips through it).
             "road_class": ["B", "C", "D"],
             "speed_kmh": [40.0, 110.0],
