@@ -14,6 +14,14 @@ episode's first observation and held to its end (the speed is constant over an
 episode). Driven at a grid speed, the scheduled law is the law designed for that speed,
 command for command.
 
+Between grid speeds an episode runs the slowest design at or above its speed, not the
+nearest one. The law's score is lopsided in its design speed: a design up to 10 % too
+fast scores better than the driven speed's own (it acts on the previewed road a little
+early, as the damper's response lag, which the design model omits, asks), and a design
+too slow scores much worse (at C 70 km/h: -0.724 designed for 70, -0.702 for 75, -0.779
+for 65; ``python benchmarks/law_design_speed.py``). The second table of
+``python benchmarks/law_schedule.py`` measures the grid's effect between its speeds.
+
 The road class and the payload are not scheduled: the designs take the bound
 configuration's (its first class, the car without payload). Neither is observed, and
 neither moves the law's score much: driven at B 100, C 70 and D 50 km/h, the law
@@ -41,6 +49,8 @@ from roadenv.envs.observation import SPEED_CHANNEL
 
 #: Spacing of the speed grid of a scheduled law [km/h].
 SCHEDULE_STEP_KMH = 5.0
+#: A speed this close to a design's [km/h] runs that design (the observation is float32).
+SPEED_TOLERANCE_KMH = 0.01
 _SPEED = SPEED_CHANNEL[0]
 
 
@@ -128,7 +138,7 @@ class ScheduledLaw(Controller):
         self.default_env_options = {**law.default_env_options, "observe_speed": True}
         super().__init__(env)
         self._speed_col = int(self._columns[-1])
-        self._grid_ms = np.asarray(self.speeds) / 3.6
+        self._grid_kmh = np.asarray(self.speeds)
         self._stateful = callable(getattr(self.designs[0], "new_state", None))
 
     def gains(self) -> dict[str, Any]:
@@ -138,8 +148,11 @@ class ScheduledLaw(Controller):
         return type(self)(self.law_class, env, self.step, **self.gains())
 
     def design_index(self, speed: np.ndarray) -> np.ndarray:
-        """The design (index into :attr:`speeds`) nearest to each speed [m/s]."""
-        return np.abs(np.asarray(speed, dtype=np.float64)[:, None] - self._grid_ms).argmin(axis=1)
+        """The design (index into :attr:`speeds`) of each speed [m/s]: the slowest design
+        at or above it (within :data:`SPEED_TOLERANCE_KMH`; the fastest above the grid)."""
+        kmh = np.asarray(speed, dtype=np.float64) * 3.6 - SPEED_TOLERANCE_KMH
+        idx = np.searchsorted(self._grid_kmh, kmh, side="left")
+        return np.minimum(idx, len(self.speeds) - 1)
 
     def new_state(self, batch: int) -> ScheduleState:
         memory = [d.new_state(batch) if self._stateful else None for d in self.designs]

@@ -17,6 +17,7 @@ import pytest
 
 from agents import make_agent
 from agents.residual import CHANGE_CHANNELS, RESIDUAL_CHANNELS, ResidualBase, check_residual
+from agents.schedule import ScheduledLaw
 from roadenv import make_sb3_vec_env
 from roadenv.envs.config import make_config
 from roadenv.training import RunOptions, make_train_config, train
@@ -116,43 +117,56 @@ def test_a_bad_layout_is_refused() -> None:
         ResidualVecEnv(venv, ResidualBase("preview_lqr_kf", make_config(**PREVIEW)))
 
 
-def _residual_config(steps: int, observe: str = "command", **kw: object):  # type: ignore[no-untyped-def]
+# The speed drawn and observed: the law is scheduled on it (agents.schedule).
+SCHEDULED = {**SHORT, "speed_kmh": (60.0, 70.0), "observe_speed": True}
+
+
+def _residual_config(steps: int, observe: str = "command", env: dict | None = None, **kw: object):  # type: ignore[no-untyped-def]
+    env = dict(SHORT if env is None else env)
     preset = dataclasses.replace(
         get_preset("ppo-fast"),
         name="ppo-residual-test",
         residual="preview_lqr_kf",
         residual_scale=0.5,
         residual_observe=observe,
-        env=SHORT,
+        env=env,
     )
     cfg = make_train_config("ppo", "ppo-fast", timesteps=steps, n_envs=4, **kw)  # type: ignore[arg-type]
-    return dataclasses.replace(cfg, preset=preset, env_kwargs=dict(SHORT))
+    return dataclasses.replace(cfg, preset=preset, env_kwargs=env)
 
 
-@pytest.mark.parametrize("observe", ["command", "estimate", "change"])
-def test_a_saved_residual_run_drives_the_env_as_in_training(tmp_path: Path, observe: str) -> None:
-    """load_policy rebuilds the law; its commands are the training wrapper's, step for step."""
+@pytest.mark.parametrize(
+    ("observe", "env"),
+    [("command", SHORT), ("estimate", SHORT), ("change", SHORT), ("change", SCHEDULED)],
+    ids=["command", "estimate", "change", "scheduled"],
+)
+def test_a_saved_residual_run_drives_the_env_as_in_training(
+    tmp_path: Path, observe: str, env: dict
+) -> None:
+    """load_policy rebuilds the law (scheduled on the speed where the env draws and
+    observes it); its commands are the training wrapper's, step for step."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents import load_policy
 
-    cfg = _residual_config(1024, observe)
+    cfg = _residual_config(1024, observe, env)
     train(cfg, RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0), tmp_path / "r")
     doc = json.loads((tmp_path / "r" / "config.json").read_text())
     assert doc["hyperparameters"]["residual"] == "preview_lqr_kf"
     policy = load_policy(tmp_path / "r")
     assert policy.residual is not None and policy.residual.scale == 0.5
+    assert isinstance(policy.residual.law, ScheduledLaw) == (env is SCHEDULED)
 
     n = 2
-    inner = make_sb3_vec_env(n, seed=3, monitor=False, **SHORT)
+    inner = make_sb3_vec_env(n, seed=3, monitor=False, **env)
     wrapped = ResidualVecEnv(inner, ResidualBase("preview_lqr_kf", inner, 0.5, observe))
     venv = VecNormalize.load(str(tmp_path / "r" / "vecnormalize.pkl"), wrapped)
     venv.training = False
     model = PPO.load(str(tmp_path / "r" / "model.zip"), device="cpu")
     obs_net = venv.reset()
     # A twin of the same seeds: the loaded policy drives it from raw observations.
-    inner_twin = make_sb3_vec_env(n, seed=3, monitor=False, **SHORT)
+    inner_twin = make_sb3_vec_env(n, seed=3, monitor=False, **env)
     raw = inner_twin.reset()
     state, start = None, np.ones(n, dtype=bool)
     for _ in range(80):  # crosses an episode end (50 steps)

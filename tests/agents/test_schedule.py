@@ -1,0 +1,124 @@
+"""Speed scheduling (agents.schedule): the grid, the binding, and the scheduled law is
+the law designed for each env's speed, command for command, through episode ends."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents import make_agent
+from agents.kalman import PreviewLQRKF
+from agents.residual import ResidualBase
+from agents.schedule import ScheduledLaw, ScheduleState, is_scheduled, schedule_speeds
+from roadenv.envs.config import make_config
+from roadenv.envs.vector import RoadRideVectorEnv
+
+PREVIEW = {"preview_points": 4, "preview_distance": 1.0, "preview_rear": True}
+# Three designs (60, 65, 70 km/h) and 0.3 s episodes: every env crosses episode ends.
+DRAWN = {**PREVIEW, "speed_kmh": (60.0, 70.0), "observe_speed": True, "episode_seconds": 0.3}
+
+
+def test_the_grid_holds_both_ends_and_the_multiples_of_the_step_between() -> None:
+    assert schedule_speeds(40.0, 110.0) == tuple(float(v) for v in range(40, 111, 5))
+    assert schedule_speeds(42.0, 58.0) == (42.0, 45.0, 50.0, 55.0, 58.0)
+    assert schedule_speeds(42.0, 44.0) == (42.0, 44.0)
+    assert schedule_speeds(50.0, 50.0) == (50.0,)
+    assert schedule_speeds(40.0, 110.0, step=10.0) == tuple(float(v) for v in range(40, 111, 10))
+    with pytest.raises(ValueError, match="step"):
+        schedule_speeds(40.0, 110.0, step=0.0)
+    with pytest.raises(ValueError, match="low <= high"):
+        schedule_speeds(80.0, 60.0)
+
+
+def test_make_agent_schedules_a_speed_dependent_law_only_when_the_speed_is_observed() -> None:
+    law = make_agent("preview_lqr_kf", make_config(**DRAWN))
+    assert isinstance(law, ScheduledLaw) and law.name == "preview_lqr_kf"
+    assert law.speeds == (60.0, 65.0, 70.0)
+    assert law.reads[-1] == "speed"
+    assert law.env_options is not None and law.env_options["observe_speed"] is True
+    assert isinstance(law.bind(make_config(**DRAWN)), ScheduledLaw)
+    # A fixed speed, observed or not: the law itself.
+    fixed = {**DRAWN, "speed_kmh": 65.0}
+    assert isinstance(make_agent("preview_lqr_kf", make_config(**fixed)), PreviewLQRKF)
+    assert not is_scheduled(make_config(**fixed))
+    # A drawn speed it cannot see: refused, naming the option that gives it.
+    with pytest.raises(ValueError, match="observe_speed=True"):
+        make_agent("preview_lqr_kf", make_config(**{**DRAWN, "observe_speed": False}))
+    # A law that does not depend on the speed is not scheduled.
+    assert not isinstance(make_agent("skyhook", make_config(**DRAWN)), ScheduledLaw)
+    with pytest.raises(ValueError, match="observe_speed"):
+        ScheduledLaw(PreviewLQRKF, make_config(**fixed))
+
+
+def test_each_env_runs_the_design_of_its_speed_command_for_command() -> None:
+    """A batch of envs at drawn speeds: every env's commands are those of the law designed
+    at its nearest grid speed, run alone on that env, through new episodes and speeds."""
+    n = 4
+    law = make_agent("preview_lqr_kf", make_config(**DRAWN))
+    alone = {
+        v: make_agent("preview_lqr_kf", make_config(**{**DRAWN, "speed_kmh": v}))
+        for v in law.speeds
+    }
+    venv = RoadRideVectorEnv(n, **DRAWN)
+    obs, info = venv.reset(seed=4)
+    state, start = None, np.ones(n, dtype=bool)
+    own: list[tuple[float, object]] = [(0.0, None)] * n
+    used: set[float] = set()
+    for _ in range(100):  # about three episodes per env
+        actions, state = law.predict(obs, state, start)
+        assert isinstance(state, ScheduleState)
+        for i in range(n):
+            if start[i]:
+                v = min(s for s in law.speeds if s >= obs[i, -1] * 3.6 - 0.01)
+                own[i] = (v, None)
+                used.add(v)
+            v, memory = own[i]
+            a, memory = alone[v].predict(obs[i : i + 1], memory, start[i : i + 1])
+            own[i] = (v, memory)
+            np.testing.assert_array_equal(actions[i], a[0])
+        obs, _, term, trunc, info = venv.step(actions)
+        start = term | trunc
+    assert len(used) >= 2  # the batch mixed designs
+
+
+def test_at_a_grid_speed_it_is_the_law_designed_for_that_speed() -> None:
+    law = make_agent("preview_lqr_kf", make_config(**DRAWN))
+    at65 = {**DRAWN, "speed_kmh": 65.0}
+    own = make_agent("preview_lqr_kf", make_config(**at65))
+    venv = RoadRideVectorEnv(3, **at65)
+    obs, _ = venv.reset(seed=0)
+    s1 = s2 = None
+    start = np.ones(3, dtype=bool)
+    for _ in range(60):
+        a1, s1 = law.predict(obs, s1, start)
+        a2, s2 = own.predict(obs, s2, start)
+        np.testing.assert_array_equal(a1, a2)
+        obs, _, term, trunc, _ = venv.step(a1)
+        start = term | trunc
+
+
+def test_an_episode_runs_the_slowest_design_at_or_above_its_speed() -> None:
+    law = make_agent("preview_lqr_kf", make_config(**DRAWN))  # designs at 60, 65, 70 km/h
+    kmh = np.array([60.0, 60.004, 60.5, 64.99, 65.0, 69.0, 70.0, 75.0])
+    speed = (kmh / 3.6).astype(np.float32)  # as the observation holds it
+    np.testing.assert_array_equal(law.design_index(speed), [0, 0, 1, 1, 1, 2, 2, 2])
+
+
+def test_a_bad_state_or_a_memoryless_call_is_refused() -> None:
+    law = make_agent("preview_lqr_kf", make_config(**DRAWN))
+    venv = RoadRideVectorEnv(2, **DRAWN)
+    obs, _ = venv.reset(seed=0)
+    _, state = law.predict(obs)
+    with pytest.raises(ValueError, match="ScheduleState"):
+        law.predict(obs[:1], state, np.zeros(1, dtype=bool))
+    with pytest.raises(ValueError, match="episode_start"):
+        law.predict(obs, state, np.zeros(3, dtype=bool))
+    with pytest.raises(TypeError, match="predict"):
+        law.damper_coefficients(obs)
+
+
+def test_a_residual_on_a_scheduled_law_cannot_observe_its_estimate() -> None:
+    with pytest.raises(ValueError, match="one speed"):
+        ResidualBase("preview_lqr_kf", make_config(**DRAWN), observe="estimate")
+    base = ResidualBase("preview_lqr_kf", make_config(**DRAWN), observe="change")
+    assert isinstance(base.law, ScheduledLaw)
