@@ -68,6 +68,8 @@ TRIALS = {
     ),
     "cq-bl-chg": dataclasses.replace(_CROSSQ, name="cq-bl-chg", **_CHG),
     "tqc-bl-chg": dataclasses.replace(get_preset("tqc-default"), name="tqc-bl-chg", **_CHG),
+    # n-step returns: the tyre cost of a softer damper reaches the critic sooner.
+    "sac-bl-chg-n10": dataclasses.replace(_SAC, name="sac-bl-chg-n10", **_CHG, n_step=10),
 }
 for _p in TRIALS.values():
     assert _p.env == REALISTIC_ENV

@@ -193,6 +193,10 @@ class SACPreset:
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
     residual_observe: str = "command"  # as PPOPreset.residual_observe
     residual_baseline: bool = False  # as PPOPreset.residual_baseline
+    # n-step returns (SB3's NStepReplayBuffer): the critic's target sums n discounted
+    # rewards before it bootstraps, so a cost that comes some steps after the action
+    # reaches the critic sooner; 1 = the one-step target.
+    n_step: int = 1
 
     @property
     def algo(self) -> str:
@@ -202,6 +206,10 @@ class SACPreset:
         _check_shared(self)
         check_positive("buffer_size", self.buffer_size)
         check_positive("train_freq", self.train_freq)
+        if isinstance(self.n_step, bool) or not isinstance(self.n_step, int):
+            raise ValueError(f"n_step must be an integer in [1, 1000], got {self.n_step!r}")
+        if not 1 <= self.n_step <= 1000:
+            raise ValueError(f"n_step must be an integer in [1, 1000], got {self.n_step!r}")
         if isinstance(self.ent_coef, str) and not self.ent_coef.startswith("auto"):
             raise ValueError(
                 f"ent_coef must be 'auto', 'auto_<init>' or a number, got {self.ent_coef!r}"
@@ -218,6 +226,14 @@ class SACPreset:
         }
         if self.use_sde:
             policy_kwargs["log_std_init"] = self.log_std_init
+        buffer: dict[str, Any] = {}
+        if self.n_step > 1:
+            from stable_baselines3.common.buffers import NStepReplayBuffer
+
+            buffer = {
+                "replay_buffer_class": NStepReplayBuffer,
+                "replay_buffer_kwargs": {"n_steps": self.n_step, "gamma": self.gamma},
+            }
         return {
             "learning_rate": lr,
             "buffer_size": self.buffer_size,
@@ -232,6 +248,7 @@ class SACPreset:
             "use_sde": self.use_sde,
             "sde_sample_freq": self.sde_sample_freq,
             "policy_kwargs": policy_kwargs,
+            **buffer,
         }
 
 
