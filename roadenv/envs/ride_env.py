@@ -70,7 +70,8 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     ahead of the left then the right rear wheel; up to the wheelbase (2.97 m) that
     is road the front wheels have already passed, which a car that records its
     preview knows. The preview does not change the road: the same seed gives the
-    same road with or without it.
+    same road with or without it. `observe_speed=True` appends one last entry, the
+    episode's forward speed in m/s (a speedometer, noise-free).
     `sensor_noise=s` adds Gaussian noise of standard
     deviation s times a channel scale (1 m/s^2, 0.1 m/s, 0.01 m, 0.1 m/s,
     0.02 rad/s; none on the damper state) to the sensors.
@@ -126,6 +127,7 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `payload_kg=(0, 300)`, `tyre="unilateral" | "linear"`, `bump_stops=True`,
     `damper_lag=0.015`, `sensor_noise=0.0`, `obs_mode="sensors" | "full"`,
     `preview_points=0`, `preview_distance=5.0`, `preview_rear=False`,
+    `observe_speed=False`,
     `episode_seconds=10`, `control_hz=100`, `substeps=2` (RK4 physics at 200 Hz),
     `reward=RewardWeights(...)` or a dict of its fields,
     `vehicle=VehicleParams(...)` or a dict, `road_file=None`, `road_joint=5.0`,

@@ -52,3 +52,17 @@ def test_a_run_saved_before_a_new_field_keeps_its_digest() -> None:
     )
     assert old not in changed.digests(saved_keys)
     assert changed.digests(saved_keys) == {changed.digest()}
+
+
+def test_n_step_returns_use_sb3s_n_step_buffer_and_bad_values_are_refused() -> None:
+    from stable_baselines3.common.buffers import NStepReplayBuffer
+
+    one = get_preset("sac-default").sb3_kwargs()
+    assert "replay_buffer_class" not in one  # the one-step target by default
+    preset = dataclasses.replace(get_preset("tqc-default"), n_step=8, gamma=0.98)
+    kw = preset.sb3_kwargs()
+    assert kw["replay_buffer_class"] is NStepReplayBuffer
+    assert kw["replay_buffer_kwargs"] == {"n_steps": 8, "gamma": 0.98}
+    for bad in (0, 1001, 2.5, True):
+        with pytest.raises(ValueError, match=r"n_step must be an integer in \[1, 1000\]"):
+            dataclasses.replace(get_preset("sac-default"), n_step=bad)

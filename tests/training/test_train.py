@@ -5,6 +5,7 @@ Budgets are tiny (a few thousand env steps); what is tested is the plumbing, not
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -360,6 +361,23 @@ def test_sb3_contrib_algorithms_train_save_and_load(tmp_path: Path, algo: str) -
     actions, _ = policy.predict(np.zeros((3, len(policy.observation_names)), dtype=np.float32))
     assert actions.shape == (3, 4)
     assert (latest_checkpoint(tmp_path / algo).path / "replay_buffer.pkl").is_file()
+
+
+def test_an_n_step_sac_trains_on_n_step_targets(tmp_path: Path) -> None:
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.buffers import NStepReplayBuffer
+
+    config = make_train_config(
+        "sac", "sac-fast", timesteps=600, n_envs=2, env_kwargs={"episode_seconds": 0.5}
+    )
+    config = dataclasses.replace(config, preset=dataclasses.replace(config.preset, n_step=4))
+    result = train(config, QUIET, tmp_path / "n4", log=open(os.devnull, "w"))
+    assert result.completed
+    model = SAC.load(str(tmp_path / "n4" / "model.zip"), device="cpu")
+    assert model.replay_buffer_class is NStepReplayBuffer
+    assert model.replay_buffer_kwargs == {"n_steps": 4, "gamma": config.preset.gamma}
+    doc = json.loads((tmp_path / "n4" / "config.json").read_text())
+    assert doc["hyperparameters"]["n_step"] == 4
 
 
 def test_time_to_target_is_the_first_validation_meeting_both(tmp_path: Path) -> None:
