@@ -20,6 +20,10 @@ policy: binding the policy to another condition's env checks the layout and keep
 design, as a trained network keeps its weights. A law with memory (the Kalman laws)
 carries it in the policy's ``state``, restarted at ``episode_start``.
 
+A law scheduled on the speed (:mod:`agents.schedule`) runs, between its grid speeds,
+a design a little faster than the episode's speed; the network also sees that lead
+(:data:`LEAD_CHANNEL`), so that it can tell an exact design from a leading one.
+
 The same :class:`ResidualBase` drives training (``roadenv.training.residual``'s VecEnv
 wrapper) and evaluation (:class:`agents.policy.SB3Policy`), so the two cannot differ.
 """
@@ -46,6 +50,9 @@ MAX_RESIDUAL_SCALE = 2.0
 RESIDUAL_OBSERVE: tuple[str, ...] = ("command", "estimate", "change")
 #: Channels ``observe='change'`` appends after the command: its change per corner.
 CHANGE_CHANNELS: tuple[str, ...] = tuple(f"base_action_change_{c}" for c in CORNERS)
+#: The last channel under a law scheduled on the speed (:mod:`agents.schedule`): its
+#: design's lead on the episode's speed, ``v_design / v - 1`` (0 at a grid speed).
+LEAD_CHANNEL = "base_design_lead"
 
 
 @dataclass
@@ -126,6 +133,9 @@ class ResidualBase:
             names += [f"estimate_wk_{i}" for i in range(st.w.shape[1])]
         elif observe == "change":
             names += list(CHANGE_CHANNELS)
+        self.scheduled = isinstance(self.law, ScheduledLaw)
+        if self.scheduled:
+            names.append(LEAD_CHANNEL)
         self.extra_names: tuple[str, ...] = tuple(names)
 
     @property
@@ -175,7 +185,7 @@ class ResidualBase:
         """The network's input: the observation with the law's commands appended (and,
         with ``observe='estimate'``, the estimate held in ``law_state``, the memory the
         law returned with those commands; with ``observe='change'``, the commands minus
-        the ones before them)."""
+        the ones before them), and under a scheduled law its design's lead last)."""
         parts = [np.asarray(observation, dtype=np.float32), np.asarray(law_actions, np.float32)]
         if self.observe == "estimate":
             single = parts[0].ndim == 1
@@ -184,6 +194,9 @@ class ResidualBase:
             parts += [x[0], w[0]] if single else [x, w]
         elif self.observe == "change":
             parts.append(parts[1] - np.asarray(law_state.previous, dtype=np.float32))
+        if self.scheduled:
+            lead = self.law.design_lead(observation, law_state.law).astype(np.float32)
+            parts.append(lead if parts[0].ndim == 1 else lead[:, None])
         return np.concatenate(parts, axis=-1)
 
     def combine(self, law_actions: np.ndarray, residual: np.ndarray) -> np.ndarray:

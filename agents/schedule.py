@@ -154,6 +154,13 @@ class ScheduledLaw(Controller):
         idx = np.searchsorted(self._grid_kmh, kmh, side="left")
         return np.minimum(idx, len(self.speeds) - 1)
 
+    def design_lead(self, observation: np.ndarray, state: ScheduleState) -> np.ndarray:
+        """How much faster than each env's speed its design is, ``v_design / v - 1``
+        (n,): 0 at a grid speed, up to ``step / v`` between (the design's timing lead)."""
+        batch, _ = self.check_observation(observation)
+        speed = np.maximum(batch[:, self._speed_col] * 3.6, 1e-9)
+        return self._grid_kmh[state.design] / speed - 1.0
+
     def new_state(self, batch: int) -> ScheduleState:
         memory = [d.new_state(batch) if self._stateful else None for d in self.designs]
         return ScheduleState(np.zeros(batch, dtype=np.int64), memory)

@@ -73,6 +73,10 @@ TRIALS = {
 }
 for _p in TRIALS.values():
     assert _p.env == REALISTIC_ENV
+# One policy for many roads: ppo-general with a wider network.
+TRIALS["general-256"] = dataclasses.replace(
+    get_preset("ppo-general"), name="general-256", net_arch=(256, 256)
+)
 
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)

@@ -8,7 +8,7 @@ import pytest
 
 from agents import make_agent
 from agents.kalman import PreviewLQRKF
-from agents.residual import ResidualBase
+from agents.residual import LEAD_CHANNEL, ResidualBase
 from agents.schedule import ScheduledLaw, ScheduleState, is_scheduled, schedule_speeds
 from roadenv.envs.config import make_config
 from roadenv.envs.vector import RoadRideVectorEnv
@@ -122,3 +122,26 @@ def test_a_residual_on_a_scheduled_law_cannot_observe_its_estimate() -> None:
         ResidualBase("preview_lqr_kf", make_config(**DRAWN), observe="estimate")
     base = ResidualBase("preview_lqr_kf", make_config(**DRAWN), observe="change")
     assert isinstance(base.law, ScheduledLaw)
+
+
+def test_a_residual_sees_its_scheduled_designs_lead_on_the_speed() -> None:
+    """The last network channel is v_design / v - 1: 0 at a grid speed, else the lead of
+    the slowest design at or above the speed; one observation or a batch."""
+    base = ResidualBase("preview_lqr_kf", make_config(**DRAWN), observe="change")
+    assert base.extra_names[-1] == LEAD_CHANNEL
+    assert not ResidualBase("preview_lqr_kf", make_config(**PREVIEW)).scheduled
+    venv = RoadRideVectorEnv(6, **DRAWN)
+    for seed in (0, 1):
+        obs, info = venv.reset(seed=seed)
+        actions, memory = base.law_actions(obs, None, np.ones(6, dtype=bool))
+        lead = base.augment(obs, actions, memory)[:, -1]
+        v = np.asarray(info["speed_kmh"])
+        design = np.array([min(s for s in (60.0, 65.0, 70.0) if s >= x - 0.01) for x in v])
+        np.testing.assert_allclose(lead, design / v - 1.0, rtol=1e-5, atol=1e-6)
+        assert (lead >= 0).all() and (lead < 5.0 / 60.0).all()
+    one, mem1 = base.law_actions(obs[0], None, np.ones(1, dtype=bool))
+    assert base.augment(obs[0], one, mem1)[-1] == pytest.approx(lead[0], abs=1e-6)
+    at65 = RoadRideVectorEnv(2, **{**DRAWN, "speed_kmh": 65.0})
+    obs, _ = at65.reset(seed=0)
+    actions, memory = base.law_actions(obs, None, np.ones(2, dtype=bool))
+    np.testing.assert_allclose(base.augment(obs, actions, memory)[:, -1], 0.0, atol=1e-6)
