@@ -21,6 +21,8 @@ early, as the damper's response lag, which the design model omits, asks), and a 
 too slow scores much worse (at C 70 km/h: -0.724 designed for 70, -0.702 for 75, -0.779
 for 65; ``python benchmarks/law_design_speed.py``). The second table of
 ``python benchmarks/law_schedule.py`` measures the grid's effect between its speeds.
+An episode at a speed outside the range runs a design of its own, at the multiple of
+the step at or above its speed, built when it is first needed.
 
 The road class and the payload are not scheduled: the designs take the bound
 configuration's (its first class, the car without payload). Neither is observed, and
@@ -131,14 +133,20 @@ class ScheduledLaw(Controller):
         self.law_class = law
         self.step = check_positive("step", step)
         self.speeds = schedule_speeds(lo, hi, self.step)
+        self._config = config
+        self._gains = dict(gains)
         self.designs: tuple[Controller, ...] = tuple(
             law(dataclasses.replace(config, speed_kmh=v), **gains) for v in self.speeds
         )
+        # Designs outside the range, built on first use (speed [km/h] -> index).
+        self._all: list[Controller] = list(self.designs)
+        self._extra: dict[float, int] = {}
         self.reads = (*self.designs[0].reads, _SPEED)
         self.default_env_options = {**law.default_env_options, "observe_speed": True}
         super().__init__(env)
         self._speed_col = int(self._columns[-1])
         self._grid_kmh = np.asarray(self.speeds)
+        self._all_kmh = np.asarray(self.speeds)
         self._stateful = callable(getattr(self.designs[0], "new_state", None))
 
     def gains(self) -> dict[str, Any]:
@@ -148,18 +156,35 @@ class ScheduledLaw(Controller):
         return type(self)(self.law_class, env, self.step, **self.gains())
 
     def design_index(self, speed: np.ndarray) -> np.ndarray:
-        """The design (index into :attr:`speeds`) of each speed [m/s]: the slowest design
-        at or above it (within :data:`SPEED_TOLERANCE_KMH`; the fastest above the grid)."""
-        kmh = np.asarray(speed, dtype=np.float64) * 3.6 - SPEED_TOLERANCE_KMH
+        """The design of each speed [m/s]: the slowest grid design at or above it (within
+        :data:`SPEED_TOLERANCE_KMH`), an index into :attr:`speeds`. A speed outside the
+        grid's range gets a design of its own, at the multiple of :attr:`step` at or
+        above it, built on first use (index ``len(speeds)`` and up): the range's
+        end is too far from such a speed (at 30 km/h the 40 km/h design leads by 33 %)."""
+        kmh = np.asarray(speed, dtype=np.float64).reshape(-1) * 3.6 - SPEED_TOLERANCE_KMH
         idx = np.searchsorted(self._grid_kmh, kmh, side="left")
-        return np.minimum(idx, len(self.speeds) - 1)
+        lo, hi = self.speeds[0] - 2 * SPEED_TOLERANCE_KMH, self.speeds[-1]
+        for i in np.flatnonzero((kmh < lo) | (kmh > hi)):
+            target = max(self.step, math.ceil(kmh[i] / self.step) * self.step)
+            grid = np.flatnonzero(np.isclose(self._grid_kmh, target))
+            idx[i] = grid[0] if grid.size else self._outside(target)
+        return idx
+
+    def _outside(self, kmh: float) -> int:
+        """The index of the design at ``kmh`` outside the grid's range, built if new."""
+        if kmh not in self._extra:
+            config = dataclasses.replace(self._config, speed_kmh=kmh)
+            self._all.append(self.law_class(config, **self._gains))
+            self._extra[kmh] = len(self._all) - 1
+            self._all_kmh = np.append(self._all_kmh, kmh)
+        return self._extra[kmh]
 
     def design_lead(self, observation: np.ndarray, state: ScheduleState) -> np.ndarray:
         """How much faster than each env's speed its design is, ``v_design / v - 1``
         (n,): 0 at a grid speed, up to ``step / v`` between (the design's timing lead)."""
         batch, _ = self.check_observation(observation)
         speed = np.maximum(batch[:, self._speed_col] * 3.6, 1e-9)
-        return self._grid_kmh[state.design] / speed - 1.0
+        return self._all_kmh[state.design] / speed - 1.0
 
     def new_state(self, batch: int) -> ScheduleState:
         memory = [d.new_state(batch) if self._stateful else None for d in self.designs]
@@ -202,17 +227,20 @@ class ScheduledLaw(Controller):
                 )
         if start.any():
             state.design[start] = self.design_index(batch[start, self._speed_col])
+            while len(state.memory) < len(self._all):  # a design built since the state was
+                d = self._all[len(state.memory)]
+                state.memory.append(d.new_state(n) if self._stateful else None)
         used = np.unique(state.design)
         if used.size == 1:  # one speed for the whole batch (e.g. an evaluation): no copies
             d = int(used[0])
-            actions, state.memory[d] = self.designs[d].predict(batch, state.memory[d], start)
+            actions, state.memory[d] = self._all[d].predict(batch, state.memory[d], start)
             return (actions[0] if single else actions), state
         actions = np.empty((n, 4), dtype=np.float32)
         for d in used:
             rows = np.flatnonzero(state.design == d)
             memory = state.memory[d]
             sub = _rows(memory, rows)
-            a, sub = self.designs[d].predict(batch[rows], sub, start[rows])
+            a, sub = self._all[d].predict(batch[rows], sub, start[rows])
             _put(memory, rows, sub)
             actions[rows] = a
         return (actions[0] if single else actions), state

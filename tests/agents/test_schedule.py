@@ -99,9 +99,31 @@ def test_at_a_grid_speed_it_is_the_law_designed_for_that_speed() -> None:
 
 def test_an_episode_runs_the_slowest_design_at_or_above_its_speed() -> None:
     law = make_agent("preview_lqr_kf", make_config(**DRAWN))  # designs at 60, 65, 70 km/h
-    kmh = np.array([60.0, 60.004, 60.5, 64.99, 65.0, 69.0, 70.0, 75.0])
+    kmh = np.array([60.0, 60.004, 60.5, 64.99, 65.0, 69.0, 70.0, 70.004])
     speed = (kmh / 3.6).astype(np.float32)  # as the observation holds it
     np.testing.assert_array_equal(law.design_index(speed), [0, 0, 1, 1, 1, 2, 2, 2])
+
+
+def test_a_speed_outside_the_range_gets_a_design_of_its_own() -> None:
+    """30 and 72 km/h, outside 60..70: designs at 30 and 75 km/h, built once, and each is
+    the law designed for that speed; 59.995 km/h is 60's."""
+    law = make_agent("preview_lqr_kf", make_config(**DRAWN))
+    speed = (np.array([30.0, 72.0, 59.995, 30.0]) / 3.6).astype(np.float32)
+    np.testing.assert_array_equal(law.design_index(speed), [3, 4, 0, 3])
+    assert len(law.speeds) == 3  # the grid is unchanged
+    at30 = {**DRAWN, "speed_kmh": 30.0}
+    own = make_agent("preview_lqr_kf", make_config(**at30))
+    venv = RoadRideVectorEnv(2, **at30)
+    obs, _ = venv.reset(seed=0)
+    s1 = s2 = None
+    start = np.ones(2, dtype=bool)
+    for _ in range(40):
+        a1, s1 = law.predict(obs, s1, start)
+        a2, s2 = own.predict(obs, s2, start)
+        np.testing.assert_array_equal(a1, a2)
+        obs, _, term, trunc, _ = venv.step(a1)
+        start = term | trunc
+    np.testing.assert_allclose(law.design_lead(obs, s1), 0.0, atol=1e-6)
 
 
 def test_a_bad_state_or_a_memoryless_call_is_refused() -> None:
