@@ -101,6 +101,7 @@ def layout_options_from_names(names: Sequence[str]) -> dict[str, Any] | None:
         "obs_mode": "full" if "heave" in names else "sensors",
         "preview_points": points,
         "preview_rear": any(n.startswith("preview_rear_left_") for n in names),
+        "observe_speed": "speed" in names,
     }
     try:
         ok = observation_names(make_config(**opts)) == names

@@ -288,7 +288,7 @@ def intra_step_impulse(config: RideConfig, a: float, speed: float) -> np.ndarray
     return p.tyre_stiffness / p.unsprung_mass * math.sqrt(var)
 
 
-@functools.lru_cache(maxsize=32)  # a speed schedule's designs (agents.schedule)
+@functools.lru_cache(maxsize=64)  # two speed schedules' designs (agents.schedule)
 def _cached_kalman(config: RideConfig, names: tuple[str, ...], force_noise: float) -> KalmanDesign:
     return design_kalman(config, names, force_noise)
 

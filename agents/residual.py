@@ -120,8 +120,10 @@ class ResidualBase:
             new_state = getattr(self.law, "new_state", None)
             if isinstance(self.law, ScheduledLaw):
                 raise ValueError(
-                    f"residual_observe='estimate' needs a law designed for one speed; the "
-                    f"{law!r} scheduled on the speed has an estimate whose size changes with it"
+                    f"residual_observe='estimate' needs lqr_kf or preview_lqr_kf designed for "
+                    f"one speed (a fixed speed_kmh); {law!r} is scheduled on the speed here "
+                    f"(a Kalman estimate's size changes with it); use residual_observe one of "
+                    f"{', '.join(o for o in RESIDUAL_OBSERVE if o != 'estimate')}"
                 )
             if new_state is None:
                 raise ValueError(

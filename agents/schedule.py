@@ -9,13 +9,12 @@ wheels lag the front ones and how early the law acts on a previewed height
 car knows its speed) gets such a law *scheduled*: :func:`make_agent
 <agents.registry.make_agent>` designs it at every speed of the grid
 :func:`schedule_speeds` (``lo``, ``hi`` and the multiples of :data:`SCHEDULE_STEP_KMH`
-between them) and each episode runs the design nearest to its speed, picked at the
+between them) and each episode runs the slowest design at or above its speed, picked at the
 episode's first observation and held to its end (the speed is constant over an
 episode). Driven at a grid speed, the scheduled law is the law designed for that speed,
 command for command.
 
-Between grid speeds an episode runs the slowest design at or above its speed, not the
-nearest one. The law's score is lopsided in its design speed: a design up to 10 % too
+Between grid speeds an episode runs that design, not the nearest one. The law's score is lopsided in its design speed: a design up to 10 % too
 fast scores better than the driven speed's own (it acts on the previewed road a little
 early, as the damper's response lag, which the design model omits, asks), and a design
 too slow scores much worse (at C 70 km/h: -0.724 designed for 70, -0.702 for 75, -0.779
@@ -82,7 +81,7 @@ class ScheduleState:
     :attr:`ScheduledLaw.speeds`) and each design's own memory of every env (None for
     a memoryless law)."""
 
-    design: np.ndarray
+    design: np.ndarray  # -1: no design yet (the next step starts an episode)
     memory: list[Any]
 
 
@@ -104,7 +103,7 @@ def _put(memory: Any, rows: np.ndarray, sub: Any) -> None:
 
 class ScheduledLaw(Controller):
     """A speed-dependent law designed at each speed of a grid; each episode runs the
-    design nearest to its observed speed (module docstring).
+    slowest design at or above its observed speed (module docstring).
 
     Args:
         law: the law's class (``PreviewLQR``, ``LQRKF``, ``PreviewLQRKF``).
@@ -166,9 +165,17 @@ class ScheduledLaw(Controller):
         lo, hi = self.speeds[0] - 2 * SPEED_TOLERANCE_KMH, self.speeds[-1]
         for i in np.flatnonzero((kmh < lo) | (kmh > hi)):
             target = max(self.step, math.ceil(kmh[i] / self.step) * self.step)
-            grid = np.flatnonzero(np.isclose(self._grid_kmh, target))
-            idx[i] = grid[0] if grid.size else self._outside(target)
+            if kmh[i] < lo and target >= self.speeds[0]:
+                idx[i] = 0  # the range's low end is the slowest design at or above it
+            else:
+                idx[i] = self._outside(target)
         return idx
+
+    @property
+    def design_speeds(self) -> tuple[float, ...]:
+        """The speed [km/h] of every design built so far, by design index: the grid
+        (:attr:`speeds`), then the speeds outside its range, in the order they came."""
+        return tuple(float(v) for v in self._all_kmh)
 
     def _outside(self, kmh: float) -> int:
         """The index of the design at ``kmh`` outside the grid's range, built if new."""
@@ -183,12 +190,27 @@ class ScheduledLaw(Controller):
         """How much faster than each env's speed its design is, ``v_design / v - 1``
         (n,): 0 at a grid speed, up to ``step / v`` between (the design's timing lead)."""
         batch, _ = self.check_observation(observation)
+        self._check_state(state, batch.shape[0])
         speed = np.maximum(batch[:, self._speed_col] * 3.6, 1e-9)
-        return self._all_kmh[state.design] / speed - 1.0
+        return self._all_kmh[np.maximum(state.design, 0)] / speed - 1.0
+
+    def _check_state(self, state: Any, n: int) -> None:
+        if not isinstance(state, ScheduleState) or state.design.shape != (n,):
+            got = (
+                f"a ScheduleState of {state.design.shape[0]} envs"
+                if isinstance(state, ScheduleState)
+                else type(state).__name__
+            )
+            raise ValueError(
+                f"{self.name}: state must be the ScheduleState this law returned for a "
+                f"batch of {n} (or None at the first step), got {got}"
+            )
 
     def new_state(self, batch: int) -> ScheduleState:
-        memory = [d.new_state(batch) if self._stateful else None for d in self.designs]
-        return ScheduleState(np.zeros(batch, dtype=np.int64), memory)
+        """The memory of ``batch`` envs before their first episode: no design yet (-1),
+        so the next :meth:`predict` starts every env's episode."""
+        memory = [d.new_state(batch) if self._stateful else None for d in self._all]
+        return ScheduleState(np.full(batch, -1, dtype=np.int64), memory)
 
     def damping(self, read: np.ndarray) -> np.ndarray:
         raise TypeError(
@@ -210,11 +232,7 @@ class ScheduledLaw(Controller):
         if state is None:
             state, start = self.new_state(n), np.ones(n, dtype=bool)
         else:
-            if not isinstance(state, ScheduleState) or state.design.shape != (n,):
-                raise ValueError(
-                    f"{self.name}: state must be the ScheduleState this law returned for a "
-                    f"batch of {n} (or None at the first step), got {type(state).__name__}"
-                )
+            self._check_state(state, n)
             start = (
                 np.zeros(n, dtype=bool)
                 if episode_start is None
@@ -225,6 +243,7 @@ class ScheduledLaw(Controller):
                     f"{self.name}: episode_start must have one flag per observation ({n}), "
                     f"got shape {np.shape(episode_start)}"
                 )
+            start = start | (state.design < 0)
         if start.any():
             state.design[start] = self.design_index(batch[start, self._speed_col])
             while len(state.memory) < len(self._all):  # a design built since the state was

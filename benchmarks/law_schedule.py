@@ -1,7 +1,7 @@
 """What a speed-scheduled law (agents.schedule) leaves out, and what it costs per step.
 
 ``preview_lqr_kf`` on an env that draws its speed and observes it is designed every
-5 km/h and runs, each episode, the design nearest to the episode's speed; the road
+5 km/h and runs, each episode, the slowest design at or above its speed; the road
 class and the payload are not scheduled. This prints, on the same roads for every law
 of a row (the realistic observation of ``ppo-default``):
 
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     for v in (50.0, 62.5, 70.0, 72.0, 100.0, 107.5):
         driven = {**REALISTIC_ENV, "speed_kmh": v, "observe_speed": True}
         env = env_for(args.episodes, driven)
-        run = scheduled.speeds[int(scheduled.design_index(np.array([v / 3.6]))[0])]
+        run = scheduled.design_speeds[int(scheduled.design_index(np.array([v / 3.6]))[0])]
         a = score(scheduled, env)
         b = score(make_agent(LAW, make_config(**driven)), env)
         print(f"| {v:g} | {run:g} | {a:.4f} | {b:.4f} | {100 * (a / b - 1):+.2f} % |")

@@ -52,7 +52,8 @@ def test_make_agent_schedules_a_speed_dependent_law_only_when_the_speed_is_obser
 
 def test_each_env_runs_the_design_of_its_speed_command_for_command() -> None:
     """A batch of envs at drawn speeds: every env's commands are those of the law designed
-    at its nearest grid speed, run alone on that env, through new episodes and speeds."""
+    at the slowest grid speed at or above its own, run alone on that env, through new
+    episodes and speeds."""
     n = 4
     law = make_agent("preview_lqr_kf", make_config(**DRAWN))
     alone = {
@@ -126,13 +127,39 @@ def test_a_speed_outside_the_range_gets_a_design_of_its_own() -> None:
     np.testing.assert_allclose(law.design_lead(obs, s1), 0.0, atol=1e-6)
 
 
+def test_below_a_low_end_off_the_step_the_low_end_is_the_design() -> None:
+    """Range 42..58: 41 km/h runs the 42 design (at or above it), 38 km/h one of its own
+    at 40; design_speeds lists every design built."""
+    law = make_agent("preview_lqr_kf", make_config(**{**DRAWN, "speed_kmh": (42.0, 58.0)}))
+    assert law.speeds == (42.0, 45.0, 50.0, 55.0, 58.0)
+    speed = (np.array([41.0, 38.0, 58.0, 59.0]) / 3.6).astype(np.float32)
+    np.testing.assert_array_equal(law.design_index(speed), [0, 5, 4, 6])
+    assert law.design_speeds == (42.0, 45.0, 50.0, 55.0, 58.0, 40.0, 60.0)
+
+
+def test_a_fresh_state_starts_every_episode() -> None:
+    """new_state(n) holds no design: the first predict picks each env's, as state=None."""
+    law = make_agent("preview_lqr_kf", make_config(**DRAWN))
+    venv = RoadRideVectorEnv(4, **DRAWN)
+    obs, _ = venv.reset(seed=2)
+    fresh = law.new_state(4)
+    assert (fresh.design == -1).all()
+    a1, s1 = law.predict(obs, fresh, np.zeros(4, dtype=bool))
+    a2, s2 = law.predict(obs, None, None)
+    np.testing.assert_array_equal(a1, a2)
+    np.testing.assert_array_equal(s1.design, s2.design)
+    assert (s1.design >= 0).all()
+
+
 def test_a_bad_state_or_a_memoryless_call_is_refused() -> None:
     law = make_agent("preview_lqr_kf", make_config(**DRAWN))
     venv = RoadRideVectorEnv(2, **DRAWN)
     obs, _ = venv.reset(seed=0)
     _, state = law.predict(obs)
-    with pytest.raises(ValueError, match="ScheduleState"):
+    with pytest.raises(ValueError, match="batch of 1 .*got a ScheduleState of 2 envs"):
         law.predict(obs[:1], state, np.zeros(1, dtype=bool))
+    with pytest.raises(ValueError, match="ScheduleState"):
+        law.design_lead(obs[0], state)
     with pytest.raises(ValueError, match="episode_start"):
         law.predict(obs, state, np.zeros(3, dtype=bool))
     with pytest.raises(TypeError, match="predict"):

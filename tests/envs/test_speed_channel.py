@@ -28,8 +28,15 @@ def test_the_speed_is_the_last_channel_and_the_episodes_drawn_speed(mode: str) -
     assert len(seen) == 4  # a new speed each episode
 
 
-def test_the_speed_channel_changes_nothing_else() -> None:
-    kw = {"preview_points": 4, "preview_rear": True, "speed_kmh": (40.0, 110.0)}
+@pytest.mark.parametrize("noise", [0.0, 0.2])
+def test_the_speed_channel_changes_nothing_else(noise: float) -> None:
+    """Not the road, the rewards, the other channels, nor their noise stream."""
+    kw = {
+        "preview_points": 4,
+        "preview_rear": True,
+        "speed_kmh": (40.0, 110.0),
+        "sensor_noise": noise,
+    }
     plain, timed = RoadRideEnv(**kw), RoadRideEnv(**kw, observe_speed=True)
     a, _ = plain.reset(seed=7)
     b, _ = timed.reset(seed=7)

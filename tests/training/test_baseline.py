@@ -49,6 +49,18 @@ def test_the_law_itself_earns_exactly_zero_through_new_roads() -> None:
     np.testing.assert_array_equal(env.shadow.road, env.unwrapped.core.road)
 
 
+def test_a_law_scheduled_on_the_speed_earns_exactly_zero_too() -> None:
+    """The shadow copies a scheduled law's memory (its designs, per env) with the core."""
+    drawn = {**SHORT, "speed_kmh": (60.0, 70.0), "observe_speed": True}
+    inner = make_sb3_vec_env(4, seed=6, monitor=False, **drawn)
+    base = ResidualBase(LAW, inner, scale=0.5, observe="change")
+    env = LawBaselineVecEnv(VecMonitor(ResidualVecEnv(inner, base)), base)
+    env.reset()
+    for _ in range(110):  # crosses two episode ends, new speeds and designs
+        _, shaped, _, _ = env.step(np.zeros((4, 4), dtype=np.float32))
+        np.testing.assert_array_equal(shaped, np.zeros(4, dtype=np.float32))
+
+
 def test_the_subtracted_reward_does_not_depend_on_the_actions() -> None:
     """Two policies on the same roads: true minus shaped reward is the same sequence."""
     rng = np.random.default_rng(0)

@@ -376,6 +376,14 @@ def test_an_n_step_sac_trains_on_n_step_targets(tmp_path: Path) -> None:
     model = SAC.load(str(tmp_path / "n4" / "model.zip"), device="cpu")
     assert model.replay_buffer_class is NStepReplayBuffer
     assert model.replay_buffer_kwargs == {"n_steps": 4, "gamma": config.preset.gamma}
+    # The critic's targets: discount gamma^4 where no episode ends within 4 steps
+    # (most samples: episodes are 50 steps), gamma^k (k < 4) where one does.
+    model.load_replay_buffer(str(latest_checkpoint(tmp_path / "n4").path / "replay_buffer.pkl"))
+    discounts = model.replay_buffer.sample(512).discounts.numpy().ravel()
+    gamma = config.preset.gamma
+    powers = gamma ** np.arange(1, 5)
+    assert np.isclose(discounts[:, None], powers[None, :]).any(axis=1).all()
+    assert np.isclose(discounts, gamma**4).mean() > 0.8
     doc = json.loads((tmp_path / "n4" / "config.json").read_text())
     assert doc["hyperparameters"]["n_step"] == 4
 
