@@ -362,9 +362,9 @@ def residual_base(doc: dict[str, Any]) -> ResidualBase | None:
     spec = residual_of(doc)
     if spec is None:
         return None
-    law, scale, design_env, observe = spec
+    law, scale, design_env, observe, roughness = spec
     try:
         config = make_config(**merge_env_kwargs(doc["env_kwargs"], design_env))
-        return ResidualBase(law, config, scale, observe)
+        return ResidualBase(law, config, scale, observe, roughness=roughness)
     except (TypeError, ValueError) as exc:
         raise RunDirError(f"config.json: residual law {law!r}: {exc}") from exc

@@ -22,7 +22,9 @@ carries it in the policy's ``state``, restarted at ``episode_start``.
 
 A law scheduled on the speed (:mod:`agents.schedule`) runs, between its grid speeds,
 a design a little faster than the episode's speed; the network also sees that lead
-(:data:`LEAD_CHANNEL`), so that it can tell an exact design from a leading one.
+(:data:`LEAD_CHANNEL`), so that it can tell an exact design from a leading one. With
+``roughness=True`` it also sees what the schedule leaves out, the road's roughness
+(:data:`ROUGHNESS_CHANNEL`: the class, from the preview sensor's recent heights).
 
 The same :class:`ResidualBase` drives training (``roadenv.training.residual``'s VecEnv
 wrapper) and evaluation (:class:`agents.policy.SB3Policy`), so the two cannot differ.
@@ -38,6 +40,7 @@ import numpy as np
 from agents.base import LayoutSource, resolve_layout
 from agents.registry import check_agent_name, make_agent
 from agents.schedule import ScheduledLaw
+from roadenv.envs.observation import PREVIEW_SIDES
 from roadenv.vehicle.params import CORNERS
 
 #: Channels appended to the observation the network sees: the law's command per corner.
@@ -53,6 +56,13 @@ CHANGE_CHANNELS: tuple[str, ...] = tuple(f"base_action_change_{c}" for c in CORN
 #: The last channel under a law scheduled on the speed (:mod:`agents.schedule`): its
 #: design's lead on the episode's speed, ``v_design / v - 1`` (0 at a grid speed).
 LEAD_CHANNEL = "base_design_lead"
+#: With ``roughness=True`` (and a front preview of at least two points), the last
+#: channel: the road's roughness as the preview sensor sees it (the class, which a
+#: speed schedule does not follow): log10 of the
+#: mean squared slope between adjacent previewed points, both tracks, averaged over
+#: the episode so far with a time constant of :data:`ROUGHNESS_SECONDS`.
+ROUGHNESS_CHANNEL = "road_roughness"
+ROUGHNESS_SECONDS = 1.0
 
 
 @dataclass
@@ -63,6 +73,7 @@ class LawMemory:
     law: Any
     command: np.ndarray
     previous: np.ndarray
+    roughness: np.ndarray | None = None  # the running mean squared slope (n,), if observed
 
 
 def check_residual(law: Any, scale: Any, observe: Any = "command") -> None:
@@ -98,6 +109,8 @@ class ResidualBase:
             only), the belief a memoryless network cannot form from one observation;
             ``change``: the command and its change over the last control step (which
             tells the network where the law's command is heading).
+        roughness: also show the network the road's roughness from the preview
+            (:data:`ROUGHNESS_CHANNEL`; needs 2 front preview points or more).
         gains: law parameters over the tuned ones.
     """
 
@@ -107,6 +120,8 @@ class ResidualBase:
         design_env: LayoutSource,
         scale: float = 1.0,
         observe: str = "command",
+        *,
+        roughness: bool = False,
         **gains: Any,
     ) -> None:
         check_residual(law, scale, observe)
@@ -138,6 +153,28 @@ class ResidualBase:
         self.scheduled = isinstance(self.law, ScheduledLaw)
         if self.scheduled:
             names.append(LEAD_CHANNEL)
+        self.roughness = roughness
+        self._slopes: tuple[np.ndarray, np.ndarray] | None = None
+        if roughness is not False:
+            if roughness is not True:
+                raise ValueError(f"residual_roughness must be true or false, got {roughness!r}")
+            points = sum(1 for n in self.observation_names if n.startswith("preview_left_"))
+            if points < 2:
+                raise ValueError(
+                    "residual_roughness needs a front preview of at least 2 points "
+                    f"(preview_points >= 2), the layout has {points}"
+                )
+            cfg = self.law.design_config
+            index = {n: i for i, n in enumerate(self.observation_names)}
+            cols = np.array(
+                [
+                    [index[f"preview_{side}_{j}"] for j in range(points)]
+                    for side in PREVIEW_SIDES[:2]
+                ]
+            )
+            self._slopes = (cols, np.array(cfg.preview_distance / points))
+            self._roughness_rate = 1.0 / (ROUGHNESS_SECONDS * cfg.control_hz)
+            names.append(ROUGHNESS_CHANNEL)
         self.extra_names: tuple[str, ...] = tuple(names)
 
     @property
@@ -179,7 +216,29 @@ class ResidualBase:
                 previous = actions.copy() if start.any() else previous
             else:
                 previous[start] = actions[start]  # an episode's first command has no change
-        return actions, LawMemory(inner, actions, previous)
+        roughness = None
+        if self._slopes is not None:
+            roughness = self._roughness(observation, state, episode_start)
+        return actions, LawMemory(inner, actions, previous, roughness)
+
+    def _roughness(
+        self, observation: np.ndarray, state: LawMemory | None, episode_start: np.ndarray | None
+    ) -> np.ndarray:
+        """The running mean squared preview slope (n,), restarted at an episode's start."""
+        assert self._slopes is not None
+        cols, dx = self._slopes
+        obs = np.asarray(observation, dtype=np.float64).reshape(-1, len(self.observation_names))
+        heights = obs[:, cols]  # (n, 2 sides, points)
+        now = np.mean((np.diff(heights, axis=2) / dx) ** 2, axis=(1, 2))
+        if state is None or state.roughness is None:
+            return now
+        start = (
+            np.zeros(now.shape, dtype=bool)
+            if episode_start is None
+            else np.asarray(episode_start, dtype=bool).reshape(-1)
+        )
+        before = np.asarray(state.roughness, dtype=np.float64)
+        return np.where(start, now, before + self._roughness_rate * (now - before))
 
     def augment(
         self, observation: np.ndarray, law_actions: np.ndarray, law_state: LawMemory | None = None
@@ -199,6 +258,9 @@ class ResidualBase:
         if self.scheduled:
             lead = self.law.design_lead(observation, law_state.law).astype(np.float32)
             parts.append(lead if parts[0].ndim == 1 else lead[:, None])
+        if self._slopes is not None:
+            rough = np.log10(np.maximum(law_state.roughness, 1e-12)).astype(np.float32)
+            parts.append(rough if parts[0].ndim == 1 else rough[:, None])
         return np.concatenate(parts, axis=-1)
 
     def combine(self, law_actions: np.ndarray, residual: np.ndarray) -> np.ndarray:

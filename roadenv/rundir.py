@@ -67,11 +67,11 @@ def frame_stack_of(doc: dict[str, Any]) -> int:
     return value
 
 
-def residual_of(doc: dict[str, Any]) -> tuple[Any, Any, dict[str, Any], Any] | None:
-    """(law, scale, design env options, observe) of a residual run, or None
-    (``hyperparameters``' ``residual``, ``residual_scale``, ``residual_env`` and
-    ``residual_observe``; see :mod:`agents.residual`, whose ``check_residual`` checks
-    the law, the scale and ``observe`` where the law is built)."""
+def residual_of(doc: dict[str, Any]) -> tuple[Any, Any, dict[str, Any], Any, Any] | None:
+    """(law, scale, design env options, observe, roughness) of a residual run, or None
+    (``hyperparameters``' ``residual``, ``residual_scale``, ``residual_env``,
+    ``residual_observe`` and ``residual_roughness``; see :mod:`agents.residual`, whose
+    ``ResidualBase`` checks them where the law is built)."""
     hp = doc.get("hyperparameters") or {}
     law = hp.get("residual")
     if law is None:
@@ -81,7 +81,13 @@ def residual_of(doc: dict[str, Any]) -> tuple[Any, Any, dict[str, Any], Any] | N
         raise RunDirError(
             f"config.json: hyperparameters.residual_env must be an object, got {design!r}"
         )
-    return law, hp.get("residual_scale", 1.0), dict(design), hp.get("residual_observe", "command")
+    return (
+        law,
+        hp.get("residual_scale", 1.0),
+        dict(design),
+        hp.get("residual_observe", "command"),
+        hp.get("residual_roughness", False),
+    )
 
 
 # --- RL Baselines3 Zoo runs ------------------------------------------------------------

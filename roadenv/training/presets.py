@@ -45,6 +45,12 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
         )
     if preset.residual_baseline and preset.residual is None:
         raise ValueError("residual_baseline needs a residual law (residual=None has no law)")
+    if not isinstance(preset.residual_roughness, bool):
+        raise ValueError(
+            f"residual_roughness must be true or false, got {preset.residual_roughness!r}"
+        )
+    if preset.residual_roughness and preset.residual is None:
+        raise ValueError("residual_roughness needs a residual law (residual=None has no law)")
     if not isinstance(preset.residual_env, dict):
         raise ValueError(
             f"residual_env must be a dict of RoadRide-v0 options, got {preset.residual_env!r}"
@@ -114,6 +120,9 @@ class PPOPreset:
     # Train on the reward minus the residual's law's reward on the same road (an
     # input-driven baseline: roadenv.training.baseline); evaluation keeps the true reward.
     residual_baseline: bool = False
+    # The network also sees the road's roughness from the preview (agents.residual's
+    # ROUGHNESS_CHANNEL): what tells the classes apart where they are drawn.
+    residual_roughness: bool = False
 
     @property
     def algo(self) -> str:
@@ -193,6 +202,7 @@ class SACPreset:
     residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
     residual_observe: str = "command"  # as PPOPreset.residual_observe
     residual_baseline: bool = False  # as PPOPreset.residual_baseline
+    residual_roughness: bool = False  # as PPOPreset.residual_roughness
     # n-step returns (SB3's NStepReplayBuffer): the critic's target sums n discounted
     # rewards before it bootstraps, so a cost that comes some steps after the action
     # reaches the critic sooner; 1 = the one-step target.
@@ -369,12 +379,14 @@ _PRESET_LIST: tuple[Preset, ...] = (
     # episode's speed (a speedometer), the class drawn from B, C and D, the speed from
     # 40 to 110 km/h and the payload from 0 to 300 kg each episode. The residual's law
     # is scheduled on the observed speed (agents.schedule: designed every 5 km/h, class
-    # C, no payload). ppo-default's recipe for 8 M steps; about 20 minutes on 2 cores.
+    # C, no payload); the network also sees the road's roughness from the preview.
+    # ppo-default's recipe for 8 M steps; about 30 minutes on 2 cores.
     dataclasses.replace(
         _PPO_DEFAULT,
         name="ppo-general",
         timesteps=8_000_000,
         residual_env={"road_class": "C", "payload_kg": 0.0},
+        residual_roughness=True,
         env={
             **REALISTIC_ENV,
             "observe_speed": True,

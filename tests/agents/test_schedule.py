@@ -8,7 +8,7 @@ import pytest
 
 from agents import make_agent
 from agents.kalman import PreviewLQRKF
-from agents.residual import LEAD_CHANNEL, ResidualBase
+from agents.residual import LEAD_CHANNEL, ROUGHNESS_CHANNEL, ROUGHNESS_SECONDS, ResidualBase
 from agents.schedule import ScheduledLaw, ScheduleState, is_scheduled, schedule_speeds
 from roadenv.envs.config import make_config
 from roadenv.envs.vector import RoadRideVectorEnv
@@ -178,19 +178,72 @@ def test_a_residual_sees_its_scheduled_designs_lead_on_the_speed() -> None:
     the slowest design at or above the speed; one observation or a batch."""
     base = ResidualBase("preview_lqr_kf", make_config(**DRAWN), observe="change")
     assert base.extra_names[-1] == LEAD_CHANNEL
+    col = base.network_names.index(LEAD_CHANNEL)
     assert not ResidualBase("preview_lqr_kf", make_config(**PREVIEW)).scheduled
     venv = RoadRideVectorEnv(6, **DRAWN)
     for seed in (0, 1):
         obs, info = venv.reset(seed=seed)
         actions, memory = base.law_actions(obs, None, np.ones(6, dtype=bool))
-        lead = base.augment(obs, actions, memory)[:, -1]
+        lead = base.augment(obs, actions, memory)[:, col]
         v = np.asarray(info["speed_kmh"])
         design = np.array([min(s for s in (60.0, 65.0, 70.0) if s >= x - 0.01) for x in v])
         np.testing.assert_allclose(lead, design / v - 1.0, rtol=1e-5, atol=1e-6)
         assert (lead >= 0).all() and (lead < 5.0 / 60.0).all()
     one, mem1 = base.law_actions(obs[0], None, np.ones(1, dtype=bool))
-    assert base.augment(obs[0], one, mem1)[-1] == pytest.approx(lead[0], abs=1e-6)
+    assert base.augment(obs[0], one, mem1)[col] == pytest.approx(lead[0], abs=1e-6)
     at65 = RoadRideVectorEnv(2, **{**DRAWN, "speed_kmh": 65.0})
     obs, _ = at65.reset(seed=0)
     actions, memory = base.law_actions(obs, None, np.ones(2, dtype=bool))
-    np.testing.assert_allclose(base.augment(obs, actions, memory)[:, -1], 0.0, atol=1e-6)
+    np.testing.assert_allclose(base.augment(obs, actions, memory)[:, col], 0.0, atol=1e-6)
+
+
+def test_a_residual_can_see_the_roads_roughness_from_the_preview() -> None:
+    """roughness=True: the last channel is log10 of the mean squared slope between adjacent front
+    preview points, averaged with the time constant ROUGHNESS_SECONDS, restarted at each
+    episode; it tells class D from class B; refused without a front preview of two points."""
+    base = ResidualBase("preview_lqr_kf", make_config(**DRAWN), observe="change", roughness=True)
+    assert base.extra_names[-2:] == (LEAD_CHANNEL, ROUGHNESS_CHANNEL)
+    col = base.network_names.index(ROUGHNESS_CHANNEL)
+    names = base.observation_names
+    left = [names.index(f"preview_left_{j}") for j in range(4)]
+    right = [names.index(f"preview_right_{j}") for j in range(4)]
+    dx = DRAWN["preview_distance"] / 4
+    rate = 1.0 / (ROUGHNESS_SECONDS * 100.0)
+
+    def slope2(o: np.ndarray) -> np.ndarray:
+        h = np.stack([o[:, left], o[:, right]], axis=1).astype(np.float64)
+        return np.mean((np.diff(h, axis=2) / dx) ** 2, axis=(1, 2))
+
+    venv = RoadRideVectorEnv(3, **DRAWN)
+    obs, _ = venv.reset(seed=1)
+    memory, start = None, np.ones(3, dtype=bool)
+    mean = slope2(obs)
+    starts = 0
+    for _ in range(70):  # crosses an episode end (30 steps)
+        actions, memory = base.law_actions(obs, memory, start)
+        mean = np.where(start, slope2(obs), mean + rate * (slope2(obs) - mean))
+        got = base.augment(obs, actions, memory)[:, col]
+        np.testing.assert_allclose(got, np.log10(mean), rtol=1e-5)
+        obs, _, term, trunc, _ = venv.step(actions)
+        start = term | trunc
+        starts += int(start.sum())
+    assert starts >= 3
+
+    def rough(cls: str) -> float:
+        env = RoadRideVectorEnv(4, **{**DRAWN, "road_class": cls, "episode_seconds": 2.0})
+        o, _ = env.reset(seed=0)
+        m, s = None, np.ones(4, dtype=bool)
+        for _ in range(150):
+            a, m = base.law_actions(o, m, s)
+            o, *_ = env.step(a)
+            s = np.zeros(4, dtype=bool)
+        return float(np.mean(base.augment(o, a, m)[:, col]))
+
+    # Class D's displacement spectrum is 16 times class B's: about 1.2 decades.
+    assert rough("D") - rough("B") > 0.8
+    assert ROUGHNESS_CHANNEL not in ResidualBase("preview_lqr_kf", make_config(**DRAWN)).extra_names
+    no_preview = {**DRAWN, "preview_points": 1, "preview_rear": False}
+    with pytest.raises(ValueError, match=r"residual_roughness needs .*preview_points >= 2"):
+        ResidualBase("preview_lqr_kf", make_config(**no_preview), roughness=True)
+    with pytest.raises(ValueError, match="residual_roughness must be true or false"):
+        ResidualBase("preview_lqr_kf", make_config(**DRAWN), roughness=1)  # type: ignore[arg-type]

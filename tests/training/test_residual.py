@@ -122,6 +122,7 @@ SCHEDULED = {**SHORT, "speed_kmh": (60.0, 70.0), "observe_speed": True}
 
 
 def _residual_config(steps: int, observe: str = "command", env: dict | None = None, **kw: object):  # type: ignore[no-untyped-def]
+    rough = env is SCHEDULED  # the general recipe's channels
     env = dict(SHORT if env is None else env)
     preset = dataclasses.replace(
         get_preset("ppo-fast"),
@@ -129,6 +130,7 @@ def _residual_config(steps: int, observe: str = "command", env: dict | None = No
         residual="preview_lqr_kf",
         residual_scale=0.5,
         residual_observe=observe,
+        residual_roughness=rough,
         env=env,
     )
     cfg = make_train_config("ppo", "ppo-fast", timesteps=steps, n_envs=4, **kw)  # type: ignore[arg-type]
@@ -157,10 +159,12 @@ def test_a_saved_residual_run_drives_the_env_as_in_training(
     policy = load_policy(tmp_path / "r")
     assert policy.residual is not None and policy.residual.scale == 0.5
     assert isinstance(policy.residual.law, ScheduledLaw) == (env is SCHEDULED)
+    assert policy.residual.roughness == (env is SCHEDULED)
 
     n = 2
     inner = make_sb3_vec_env(n, seed=3, monitor=False, **env)
-    wrapped = ResidualVecEnv(inner, ResidualBase("preview_lqr_kf", inner, 0.5, observe))
+    base = ResidualBase("preview_lqr_kf", inner, 0.5, observe, roughness=env is SCHEDULED)
+    wrapped = ResidualVecEnv(inner, base)
     venv = VecNormalize.load(str(tmp_path / "r" / "vecnormalize.pkl"), wrapped)
     venv.training = False
     model = PPO.load(str(tmp_path / "r" / "model.zip"), device="cpu")
