@@ -75,7 +75,11 @@ for _p in TRIALS.values():
     assert _p.env == REALISTIC_ENV
 # One policy for many roads: ppo-general with a wider network.
 TRIALS["general-256"] = dataclasses.replace(
-    get_preset("ppo-general"), name="general-256", net_arch=(256, 256)
+    get_preset("ppo-general"), name="general-256", net_arch=(256, 256), residual_roughness=False
+)
+# ... and with the road's roughness (ppo-general's since its roughness run).
+TRIALS["general-rough-256"] = dataclasses.replace(
+    get_preset("ppo-general"), name="general-rough-256", net_arch=(256, 256)
 )
 
 if __name__ == "__main__":
