@@ -77,7 +77,8 @@ for _p in TRIALS.values():
 TRIALS["general-256"] = dataclasses.replace(
     get_preset("ppo-general"), name="general-256", net_arch=(256, 256), residual_roughness=False
 )
-# ... and with the road's roughness (ppo-general's since its roughness run).
+# ... and with the road's roughness: ppo-general's recipe (models/ppo-general), as
+# trained under this name before ppo-general took the wider network.
 TRIALS["general-rough-256"] = dataclasses.replace(
     get_preset("ppo-general"), name="general-rough-256", net_arch=(256, 256)
 )

@@ -379,14 +379,16 @@ _PRESET_LIST: tuple[Preset, ...] = (
     # episode's speed (a speedometer), the class drawn from B, C and D, the speed from
     # 40 to 110 km/h and the payload from 0 to 300 kg each episode. The residual's law
     # is scheduled on the observed speed (agents.schedule: designed every 5 km/h, class
-    # C, no payload); the network also sees the road's roughness from the preview.
-    # ppo-default's recipe for 8 M steps; about 30 minutes on 2 cores.
+    # C, no payload); the network (256 x 256) also sees the road's roughness from the
+    # preview. ppo-default's recipe for 8 M steps; about 45 minutes on 2 cores, and
+    # models/ppo-general is the run's validation-best checkpoint (best/, at 4 M).
     dataclasses.replace(
         _PPO_DEFAULT,
         name="ppo-general",
         timesteps=8_000_000,
         residual_env={"road_class": "C", "payload_kg": 0.0},
         residual_roughness=True,
+        net_arch=(256, 256),
         env={
             **REALISTIC_ENV,
             "observe_speed": True,

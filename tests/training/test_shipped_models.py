@@ -85,9 +85,8 @@ def test_the_default_policy_meets_its_four_targets() -> None:
 def test_the_general_policy_scores_as_the_readme_says() -> None:
     """models/ppo-general on the 50 test roads: its residual's law is scheduled on the
     observed speed and it sees the road's roughness; a better reward than preview_lqr_kf
-    designed for the condition at C 70 and B 100 km/h (issue 12's bar), 0.3 % short of
-    it at D 50 (within 0.5 %: the bar is not met there), and at E 30 km/h, which it
-    never saw, within 2 % of the law and far better than passive."""
+    designed for the condition at C 70, B 100 and D 50 km/h (issue 12's bar), and at
+    E 30 km/h, which it never saw, within 2 % of the law and far better than passive."""
     from agents import make_agent
     from agents.schedule import ScheduledLaw
     from roadenv.training.presets import REALISTIC_ENV
@@ -114,11 +113,9 @@ def test_the_general_policy_scores_as_the_readme_says() -> None:
         }
         for c in res.conditions
     }
-    for cond in (("C", 70.0), ("B", 100.0)):
+    for cond in (("C", 70.0), ("B", 100.0), ("D", 50.0)):
         r = reward[cond]
         assert r["ppo-general"] > r["preview_lqr_kf"], (cond, r)
-    d50 = reward[("D", 50.0)]
-    assert d50["preview_lqr_kf"] * 1.005 < d50["ppo-general"] < d50["preview_lqr_kf"], d50
     e30 = reward[("E", 30.0)]
     assert e30["preview_lqr_kf"] * 1.02 < e30["ppo-general"] < e30["preview_lqr_kf"], e30
     assert e30["passive"] < e30["ppo-general"], e30
