@@ -128,6 +128,23 @@ def bind_channels(owner: str, names: Sequence[str], wanted: Sequence[str]) -> np
     return np.array([index[n] for n in wanted], dtype=np.int64)
 
 
+def restart_flags(owner: str, episode_start: Any, batch: int) -> np.ndarray:
+    """SB3's ``episode_start`` as a boolean mask (batch,): all False when None.
+
+    Raises:
+        ValueError: naming ``owner``, unless there is one flag per observation.
+    """
+    if episode_start is None:
+        return np.zeros(batch, dtype=bool)
+    start = np.asarray(episode_start, dtype=bool).reshape(-1)
+    if start.shape != (batch,):
+        raise ValueError(
+            f"{owner}: episode_start must have one flag per observation ({batch}), "
+            f"got shape {np.shape(episode_start)}"
+        )
+    return start
+
+
 def corner_channels(*groups: str) -> tuple[str, ...]:
     """``group_FL, group_FR, group_RL, group_RR`` for each group, in order."""
     return tuple(f"{g}_{c}" for g in groups for c in CORNERS)

@@ -54,7 +54,7 @@ from typing import Any
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from agents.base import Controller, LayoutSource, corner_channels, resolve_layout
+from agents.base import Controller, LayoutSource, corner_channels, resolve_layout, restart_flags
 from agents.lqr import ClippedLQR, clipped_optimal, reward_outputs
 from agents.preview import (
     RideModel,
@@ -395,15 +395,7 @@ class KalmanLaw(Controller):
                 f"{self.name}: state must be the FilterState this law returned for a batch of "
                 f"{batch} (or None at the first step), got {type(state).__name__}"
             )
-        if episode_start is None:
-            return state, np.zeros(batch, dtype=bool)
-        start = np.asarray(episode_start, dtype=bool).reshape(-1)
-        if start.shape != (batch,):
-            raise ValueError(
-                f"{self.name}: episode_start must have one flag per observation ({batch}), "
-                f"got shape {np.shape(episode_start)}"
-            )
-        return state, start
+        return state, restart_flags(self.name, episode_start, batch)
 
     def damping_from_estimate(
         self, x: np.ndarray, read: np.ndarray, state: FilterState, start: np.ndarray

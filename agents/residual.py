@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import LayoutSource, resolve_layout
+from agents.base import LayoutSource, resolve_layout, restart_flags
 from agents.registry import check_agent_name, make_agent
 from agents.schedule import ScheduledLaw
 from roadenv.envs.observation import PREVIEW_SIDES
@@ -53,8 +53,8 @@ MAX_RESIDUAL_SCALE = 2.0
 RESIDUAL_OBSERVE: tuple[str, ...] = ("command", "estimate", "change")
 #: Channels ``observe='change'`` appends after the command: its change per corner.
 CHANGE_CHANNELS: tuple[str, ...] = tuple(f"base_action_change_{c}" for c in CORNERS)
-#: The last channel under a law scheduled on the speed (:mod:`agents.schedule`): its
-#: design's lead on the episode's speed, ``v_design / v - 1`` (0 at a grid speed).
+#: The channel after those under a law scheduled on the speed (:mod:`agents.schedule`):
+#: its design's lead on the episode's speed, ``v_design / v - 1`` (0 at a grid speed).
 LEAD_CHANNEL = "base_design_lead"
 #: With ``roughness=True`` (and a front preview of at least two points), the last
 #: channel: the road's roughness as the preview sensor sees it (the class, which a
@@ -232,11 +232,7 @@ class ResidualBase:
         now = np.mean((np.diff(heights, axis=2) / dx) ** 2, axis=(1, 2))
         if state is None or state.roughness is None:
             return now
-        start = (
-            np.zeros(now.shape, dtype=bool)
-            if episode_start is None
-            else np.asarray(episode_start, dtype=bool).reshape(-1)
-        )
+        start = restart_flags(self.law_name, episode_start, now.shape[0])
         before = np.asarray(state.roughness, dtype=np.float64)
         return np.where(start, now, before + self._roughness_rate * (now - before))
 
@@ -246,7 +242,8 @@ class ResidualBase:
         """The network's input: the observation with the law's commands appended (and,
         with ``observe='estimate'``, the estimate held in ``law_state``, the memory the
         law returned with those commands; with ``observe='change'``, the commands minus
-        the ones before them), and under a scheduled law its design's lead last)."""
+        the ones before them), then under a scheduled law its design's lead, and with
+        ``roughness`` the road's roughness held in ``law_state``)."""
         parts = [np.asarray(observation, dtype=np.float32), np.asarray(law_actions, np.float32)]
         if self.observe == "estimate":
             single = parts[0].ndim == 1

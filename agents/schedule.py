@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import Controller, LayoutSource, resolve_layout
+from agents.base import Controller, LayoutSource, resolve_layout, restart_flags
 from roadenv._validation import check_positive
 from roadenv.envs.config import RideConfig
 from roadenv.envs.observation import SPEED_CHANNEL
@@ -233,17 +233,7 @@ class ScheduledLaw(Controller):
             state, start = self.new_state(n), np.ones(n, dtype=bool)
         else:
             self._check_state(state, n)
-            start = (
-                np.zeros(n, dtype=bool)
-                if episode_start is None
-                else np.asarray(episode_start, dtype=bool).reshape(-1)
-            )
-            if start.shape != (n,):
-                raise ValueError(
-                    f"{self.name}: episode_start must have one flag per observation ({n}), "
-                    f"got shape {np.shape(episode_start)}"
-                )
-            start = start | (state.design < 0)
+            start = restart_flags(self.name, episode_start, n) | (state.design < 0)
         if start.any():
             state.design[start] = self.design_index(batch[start, self._speed_col])
             while len(state.memory) < len(self._all):  # a design built since the state was

@@ -82,20 +82,29 @@ def test_each_env_runs_the_design_of_its_speed_command_for_command() -> None:
     assert len(used) >= 2  # the batch mixed designs
 
 
-def test_at_a_grid_speed_it_is_the_law_designed_for_that_speed() -> None:
-    law = make_agent("preview_lqr_kf", make_config(**DRAWN))
-    at65 = {**DRAWN, "speed_kmh": 65.0}
-    own = make_agent("preview_lqr_kf", make_config(**at65))
-    venv = RoadRideVectorEnv(3, **at65)
+def _drive_beside_own_design(
+    law: ScheduledLaw, kmh: float, n: int, steps: int
+) -> tuple[np.ndarray, ScheduleState]:
+    """Drive n envs at ``kmh`` with ``law``, asserting at every step that its commands are
+    those of the law designed for ``kmh``; the last observation and the law's state."""
+    at = {**DRAWN, "speed_kmh": kmh}
+    own = make_agent("preview_lqr_kf", make_config(**at))
+    venv = RoadRideVectorEnv(n, **at)
     obs, _ = venv.reset(seed=0)
     s1 = s2 = None
-    start = np.ones(3, dtype=bool)
-    for _ in range(60):
+    start = np.ones(n, dtype=bool)
+    for _ in range(steps):
         a1, s1 = law.predict(obs, s1, start)
         a2, s2 = own.predict(obs, s2, start)
         np.testing.assert_array_equal(a1, a2)
         obs, _, term, trunc, _ = venv.step(a1)
         start = term | trunc
+    return obs, s1
+
+
+def test_at_a_grid_speed_it_is_the_law_designed_for_that_speed() -> None:
+    law = make_agent("preview_lqr_kf", make_config(**DRAWN))
+    _drive_beside_own_design(law, 65.0, n=3, steps=60)
 
 
 def test_an_episode_runs_the_slowest_design_at_or_above_its_speed() -> None:
@@ -112,19 +121,8 @@ def test_a_speed_outside_the_range_gets_a_design_of_its_own() -> None:
     speed = (np.array([30.0, 72.0, 59.995, 30.0]) / 3.6).astype(np.float32)
     np.testing.assert_array_equal(law.design_index(speed), [3, 4, 0, 3])
     assert len(law.speeds) == 3  # the grid is unchanged
-    at30 = {**DRAWN, "speed_kmh": 30.0}
-    own = make_agent("preview_lqr_kf", make_config(**at30))
-    venv = RoadRideVectorEnv(2, **at30)
-    obs, _ = venv.reset(seed=0)
-    s1 = s2 = None
-    start = np.ones(2, dtype=bool)
-    for _ in range(40):
-        a1, s1 = law.predict(obs, s1, start)
-        a2, s2 = own.predict(obs, s2, start)
-        np.testing.assert_array_equal(a1, a2)
-        obs, _, term, trunc, _ = venv.step(a1)
-        start = term | trunc
-    np.testing.assert_allclose(law.design_lead(obs, s1), 0.0, atol=1e-6)
+    obs, state = _drive_beside_own_design(law, 30.0, n=2, steps=40)
+    np.testing.assert_allclose(law.design_lead(obs, state), 0.0, atol=1e-6)
 
 
 def test_below_a_low_end_off_the_step_the_low_end_is_the_design() -> None:
