@@ -83,6 +83,15 @@ TRIALS["general-rough-256"] = dataclasses.replace(
     get_preset("ppo-general"), name="general-rough-256", net_arch=(256, 256)
 )
 
+# The main command's recipe with its learning rate decayed linearly to 0 over the
+# budget, from ppo-default's 3e-4 and from twice that.
+TRIALS["default-lin"] = dataclasses.replace(
+    get_preset("ppo-default"), name="default-lin", lr_schedule="linear"
+)
+TRIALS["default-lin6"] = dataclasses.replace(
+    get_preset("ppo-default"), name="default-lin6", lr_schedule="linear", learning_rate=6e-4
+)
+
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)
     sys.exit(cli.main(sys.argv[1:]))
