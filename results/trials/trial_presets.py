@@ -92,6 +92,17 @@ TRIALS["default-lin6"] = dataclasses.replace(
     get_preset("ppo-default"), name="default-lin6", lr_schedule="linear", learning_rate=6e-4
 )
 
+# A diagnostic, not a car's recipe: residual SAC over preview_lqr on the full state
+# (and the same preview). If the off-policy drift comes from the critic's partial
+# observation, this one does not drift.
+TRIALS["sac-fullstate-bl-chg"] = dataclasses.replace(
+    _SAC,
+    name="sac-fullstate-bl-chg",
+    **_CHG,
+    residual="preview_lqr",
+    env={**REALISTIC_ENV, "obs_mode": "full"},
+)
+
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)
     sys.exit(cli.main(sys.argv[1:]))
