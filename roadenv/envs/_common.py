@@ -150,3 +150,15 @@ def info_row(core: ec.RideCore, b: int) -> dict[str, Any]:
     for name in FLAG_KEYS:
         info[name] = np.array(info[name])
     return info
+
+
+def info_rows(core: ec.RideCore) -> list[dict[str, Any]]:
+    """:func:`info_row` of every env, from one batched read of the core (an SB3 VecEnv's
+    ``infos``): the same keys, values and types, at a fraction of the cost of one
+    :func:`info_row` per env. A corner field is the env's row of a new array, so it
+    never aliases the core's state."""
+    values = _info_values(core, slice(None))
+    return [
+        {name: np.array(v[i]) if name in FLAG_KEYS else v[i] for name, v in values.items()}
+        for i in range(core.batch_size)
+    ]

@@ -58,7 +58,7 @@ class RoadRideSB3VecEnv(VecEnv):
         self._reset_seeds()
         self._reset_options()
         self.core.reset()
-        self.reset_infos = [_common.info_row(self.core, i) for i in range(self.num_envs)]
+        self.reset_infos = _common.info_rows(self.core)
         return self.core.obs.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
@@ -77,7 +77,7 @@ class RoadRideSB3VecEnv(VecEnv):
         terminated = core.flags[:, ec.F_TERMINATED].copy()
         truncated = core.flags[:, ec.F_TRUNCATED].copy()
         dones = terminated | truncated
-        infos = [_common.info_row(core, i) for i in range(self.num_envs)]
+        infos = _common.info_rows(core)
         if dones.any():
             idx = np.flatnonzero(dones)
             for i in idx:

@@ -14,6 +14,7 @@ import pytest
 from gymnasium.vector import AutoresetMode
 
 from roadenv.envs import _common
+from roadenv.envs import core as ec
 from roadenv.envs.config import ROAD_CLASSES
 from roadenv.envs.ride_env import RoadRideEnv
 from roadenv.envs.sb3 import RoadRideSB3VecEnv
@@ -116,3 +117,32 @@ def test_sb3_vec_env_infos_are_single_env_infos() -> None:
     for i, env in enumerate(singles):
         *_, info = env.step(a[i])
         _assert_same_info(infos[i], info, i)
+
+
+def test_info_rows_are_info_row_of_every_env() -> None:
+    # The SB3 VecEnv's batched infos: each env's info_row, key order and types too,
+    # through episode ends (25-step episodes over 60 steps).
+    core = RoadRideSB3VecEnv(3, **OPTIONS).core
+    core.reset()
+    rng = np.random.default_rng(0)
+    for t in range(60):
+        core.step(rng.uniform(-1, 1, size=(3, 4)))
+        rows = _common.info_rows(core)
+        assert len(rows) == 3
+        for i, row in enumerate(rows):
+            ref = _common.info_row(core, i)
+            assert tuple(row) == tuple(ref) == _common.INFO_KEYS
+            for key in ref:
+                assert type(row[key]) is type(ref[key]), (t, i, key)
+                x, y = np.asarray(row[key]), np.asarray(ref[key])
+                assert x.dtype == y.dtype and x.shape == y.shape, (t, i, key)
+                assert x.tobytes() == y.tobytes(), (t, i, key)
+        done = np.flatnonzero(core.flags[:, ec.F_TERMINATED] | core.flags[:, ec.F_TRUNCATED])
+        if done.size:
+            core.reset(done)
+    # A corner field is a copy: writing to it changes neither the core nor another env.
+    before = core.c_act[:, :4].copy()
+    rows = _common.info_rows(core)
+    rows[0]["damping"][:] = -1.0
+    assert np.array_equal(core.c_act[:, :4], before)
+    assert np.array_equal(rows[1]["damping"], before[1])
