@@ -37,6 +37,8 @@ from roadenv.rundir import (
     MODEL_ZIP,
     VECNORMALIZE,
     RunDirError,
+    action_repeat_of,
+    check_action_repeat,
     find_zoo_run,
     frame_stack_of,
     normalises_observations,
@@ -72,11 +74,14 @@ def algo_class(algo: str) -> Any:
 
 @dataclass
 class PolicyState:
-    """The memory of a residual policy between two ``predict`` calls: the law's (its
-    Kalman filter) and the network's (its frame stack or recurrent state)."""
+    """The memory of a policy between two ``predict`` calls: the residual's law's (its
+    Kalman filter), the network's (its frame stack or recurrent state) and, with an
+    action repeat, the network's held action and the control steps since it acted."""
 
     law: Any = None
     network: Any = None
+    held: np.ndarray | None = None
+    age: np.ndarray | None = None
 
 
 class SB3Policy:
@@ -100,6 +105,10 @@ class SB3Policy:
             the network then sees the observation with the law's commands appended and
             its output corrects them. The law's memory and the frame stack travel
             together in ``state`` as a :class:`PolicyState`.
+        action_repeat: the network acts at the first control step of each episode and
+            every ``action_repeat`` steps after it, and its action is held in between
+            (a residual's law still acts at every step), as
+            :class:`roadenv.training.repeat.ActionRepeatVecEnv` trains it.
     """
 
     def __init__(
@@ -111,10 +120,17 @@ class SB3Policy:
         path: Path | None = None,
         frame_stack: int = 1,
         residual: ResidualBase | None = None,
+        action_repeat: int = 1,
     ) -> None:
         cfg = make_config(**env_kwargs)
         if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
             raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
+        self.action_repeat = check_action_repeat(action_repeat)
+        if action_repeat > 1 and frame_stack > 1:
+            raise ValueError(
+                f"action_repeat {action_repeat} and frame_stack {frame_stack}: a frame stack "
+                "needs the policy to act at every control step (action_repeat 1)"
+            )
         self.frame_stack = frame_stack
         self.model = model
         self.train_env_kwargs = dict(env_kwargs)
@@ -186,19 +202,67 @@ class SB3Policy:
                 f"{len(self.observation_names)} channels (env options {self.env_options}); "
                 f"got shape {np.shape(observation)}"
             )
-        if self.residual is None:
+        if self.residual is None and self.action_repeat == 1:
             return self._network_actions(
                 self.normalize(observation), state, episode_start, deterministic
             )
         st = state if isinstance(state, PolicyState) else PolicyState()
-        law, law_state = self.residual.law_actions(observation, st.law, episode_start)
-        residual, net_state = self._network_actions(
-            self.normalize(self.residual.augment(observation, law, law_state)),
-            st.network,
-            episode_start,
-            deterministic,
-        )
-        return self.residual.combine(law, residual), PolicyState(law_state, net_state)
+        law, law_state = None, None
+        net_obs = observation
+        if self.residual is not None:
+            law, law_state = self.residual.law_actions(observation, st.law, episode_start)
+            net_obs = self.residual.augment(observation, law, law_state)
+        if self.action_repeat == 1:
+            action, net_state = self._network_actions(
+                self.normalize(net_obs), st.network, episode_start, deterministic
+            )
+            held, age = None, None
+        else:
+            action, net_state, held, age = self._held_actions(
+                net_obs, st, episode_start, deterministic
+            )
+        if self.residual is not None:
+            action = self.residual.combine(law, action)
+        return action, PolicyState(law_state, net_state, held, age)
+
+    def _held_actions(
+        self,
+        net_obs: np.ndarray,
+        st: PolicyState,
+        episode_start: np.ndarray | None,
+        deterministic: bool,
+    ) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
+        """The network's action under the action repeat: new for the envs whose episode
+        starts or whose last action is ``action_repeat`` steps old, held for the others;
+        (action, network state, held actions, their ages) with ages after this step."""
+        single = np.ndim(net_obs) == 1
+        batch = np.asarray(net_obs)[None, :] if single else np.asarray(net_obs)
+        n = batch.shape[0]
+        if st.held is None:
+            held = np.zeros((n, 4), dtype=np.float32)
+            age = np.zeros(n, dtype=np.int64)
+            act = np.ones(n, dtype=bool)
+        else:
+            if np.shape(st.held) != (n, 4) or np.shape(st.age) != (n,):
+                raise ValueError(
+                    f"policy {self.name!r}: state holds the held actions of "
+                    f"{np.shape(st.held)[0]} envs, the observation is of {n}; pass the "
+                    "state returned for the same batch of envs (or None to start)"
+                )
+            held = np.array(st.held, dtype=np.float32, copy=True)
+            age = np.array(st.age, dtype=np.int64, copy=True)
+            act = age >= self.action_repeat
+            if episode_start is not None:
+                act |= np.asarray(episode_start, dtype=bool).reshape(n)
+        net_state = st.network
+        if act.any():
+            new, net_state = self._network_actions(
+                self.normalize(batch), st.network, None, deterministic
+            )
+            held[act] = new[act]
+        age[act] = 0
+        age += 1
+        return (held[0].copy() if single else held.copy()), net_state, held, age
 
     def _network_actions(
         self, obs: np.ndarray, state: Any, episode_start: np.ndarray | None, deterministic: bool
@@ -340,6 +404,7 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
         path=run_dir,
         frame_stack=frame_stack_of(cfg),
         residual=residual_base(cfg),
+        action_repeat=action_repeat_of(cfg),
     )
     trained = getattr(getattr(model, "observation_space", None), "shape", None)
     if trained is not None and tuple(trained) != (policy.network_width * policy.frame_stack,):

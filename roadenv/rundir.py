@@ -67,6 +67,29 @@ def frame_stack_of(doc: dict[str, Any]) -> int:
     return value
 
 
+#: The largest ``action_repeat`` (100 control steps: 1 s at 100 Hz).
+MAX_ACTION_REPEAT = 100
+
+
+def check_action_repeat(value: Any) -> int:
+    """``value`` if it is an integer in [1, MAX_ACTION_REPEAT], else ValueError."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_ACTION_REPEAT:
+        raise ValueError(
+            f"action_repeat must be an integer in [1, {MAX_ACTION_REPEAT}], got {value!r}"
+        )
+    return value
+
+
+def action_repeat_of(doc: dict[str, Any]) -> int:
+    """Every how many control steps the run's network acts (``hyperparameters.action_repeat``;
+    1 for a run saved before the field)."""
+    value = (doc.get("hyperparameters") or {}).get("action_repeat", 1)
+    try:
+        return check_action_repeat(value)
+    except ValueError as exc:
+        raise RunDirError(f"config.json: hyperparameters.{exc}") from exc
+
+
 def residual_of(doc: dict[str, Any]) -> tuple[Any, Any, dict[str, Any], Any, Any] | None:
     """(law, scale, design env options, observe, roughness) of a residual run, or None
     (``hyperparameters``' ``residual``, ``residual_scale``, ``residual_env``,

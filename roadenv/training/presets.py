@@ -19,6 +19,7 @@ import torch.nn as nn
 
 from agents.residual import check_residual
 from roadenv._validation import check_choice, check_positive
+from roadenv.rundir import check_action_repeat
 
 #: Activation functions a preset may name (a lookup table, not ``eval``).
 ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
@@ -38,6 +39,12 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
         raise ValueError(f"frame_stack must be an integer in [1, 64], got {preset.frame_stack!r}")
     if not 0.0 < preset.gamma <= 1.0:
         raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
+    check_action_repeat(preset.action_repeat)
+    if preset.action_repeat > 1 and preset.frame_stack > 1:
+        raise ValueError(
+            f"action_repeat {preset.action_repeat} and frame_stack {preset.frame_stack}: "
+            "a frame stack needs the policy to act at every control step (action_repeat 1)"
+        )
     check_residual(preset.residual, preset.residual_scale, preset.residual_observe)
     if not isinstance(preset.residual_baseline, bool):
         raise ValueError(
@@ -105,6 +112,12 @@ class PPOPreset:
     # The policy sees its last frame_stack (normalised) observations, oldest first
     # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
     frame_stack: int = 1
+    # The network acts every action_repeat control steps and its action is held in
+    # between (a residual's law still acts at every step); SB3 then counts decisions:
+    # timesteps, n_steps, eval and checkpoint periods are in decisions of
+    # action_repeat env steps each, and gamma is per decision
+    # (roadenv.training.repeat).
+    action_repeat: int = 1
     # RoadRide-v0 options of the recipe (observation, reward weights): a run's env
     # options are these with the explicit ones over them (:func:`roadenv.envs.config.merge_env_kwargs`).
     env: dict[str, Any] = dataclasses.field(default_factory=dict)
@@ -191,6 +204,12 @@ class SACPreset:
     # The policy sees its last frame_stack (normalised) observations, oldest first
     # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
     frame_stack: int = 1
+    # The network acts every action_repeat control steps and its action is held in
+    # between (a residual's law still acts at every step); SB3 then counts decisions:
+    # timesteps, n_steps, eval and checkpoint periods are in decisions of
+    # action_repeat env steps each, and gamma is per decision
+    # (roadenv.training.repeat).
+    action_repeat: int = 1
     # RoadRide-v0 options of the recipe (observation, reward weights): a run's env
     # options are these with the explicit ones over them (:func:`roadenv.envs.config.merge_env_kwargs`).
     env: dict[str, Any] = dataclasses.field(default_factory=dict)

@@ -123,7 +123,9 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
     """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states;
     a residual recipe's law wraps it first (:class:`ResidualVecEnv`), and with
     ``residual_baseline`` the law's reward on the same roads is taken off the monitored
-    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`)."""
+    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`); with
+    ``action_repeat`` above 1 each step of the result is that many of the env's
+    (:class:`~roadenv.training.repeat.ActionRepeatVecEnv`)."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from roadenv.envs.sb3 import make_sb3_vec_env
@@ -150,6 +152,10 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
         from roadenv.training.baseline import LawBaselineVecEnv
 
         venv = LawBaselineVecEnv(venv, base)
+    if config.preset.action_repeat > 1:
+        from roadenv.training.repeat import ActionRepeatVecEnv
+
+        venv = ActionRepeatVecEnv(venv, config.preset.action_repeat)
     return venv
 
 
@@ -322,6 +328,7 @@ def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
             name="val",
             frame_stack=config.preset.frame_stack,
             residual=residual,
+            action_repeat=config.preset.action_repeat,
         )
         r = rollout(policy, env, VALIDATION_SEED, record=False)
         out = {k: float(np.mean(r.metrics[k])) for k in VALIDATION_METRICS}
