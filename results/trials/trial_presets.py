@@ -103,6 +103,17 @@ TRIALS["sac-fullstate-bl-chg"] = dataclasses.replace(
     env={**REALISTIC_ENV, "obs_mode": "full"},
 )
 
+# Action repeat: the SAC residual acts every 4 control steps (25 Hz) or every 2, its
+# law at every step; SB3 counts decisions, so the same budget, warm-up and gradient
+# steps per transition as sac-bl-chg, with the same horizon in seconds (gamma per
+# decision).
+TRIALS["sac-bl-chg-ar4"] = dataclasses.replace(
+    _SAC, name="sac-bl-chg-ar4", **_CHG, action_repeat=4, gamma=0.99**4
+)
+TRIALS["sac-bl-chg-ar2"] = dataclasses.replace(
+    _SAC, name="sac-bl-chg-ar2", **_CHG, action_repeat=2, gamma=0.99**2
+)
+
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)
     sys.exit(cli.main(sys.argv[1:]))
