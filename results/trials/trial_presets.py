@@ -114,6 +114,16 @@ TRIALS["sac-bl-chg-ar2"] = dataclasses.replace(
     _SAC, name="sac-bl-chg-ar2", **_CHG, action_repeat=2, gamma=0.99**2
 )
 
+# Almost no entropy bonus: if the drift comes from the policy's noise (a mean pushed
+# toward the clipped end, where the noise is cut off), a fixed small entropy
+# coefficient stops it.
+TRIALS["sac-bl-chg-ent1e-5"] = dataclasses.replace(
+    _SAC, name="sac-bl-chg-ent1e-5", **_CHG, ent_coef=1e-5
+)
+TRIALS["sac-bl-chg-ent1e-3"] = dataclasses.replace(
+    _SAC, name="sac-bl-chg-ent1e-3", **_CHG, ent_coef=1e-3
+)
+
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)
     sys.exit(cli.main(sys.argv[1:]))
