@@ -124,6 +124,13 @@ TRIALS["sac-bl-chg-ent1e-3"] = dataclasses.replace(
     _SAC, name="sac-bl-chg-ent1e-3", **_CHG, ent_coef=1e-3
 )
 
+# The actor held near the law: the training reward prices the correction,
+# residual_penalty * mean(r^2).
+for _w in (0.02, 0.1):
+    TRIALS[f"sac-bl-chg-pen{_w:g}"] = dataclasses.replace(
+        _SAC, name=f"sac-bl-chg-pen{_w:g}", **_CHG, residual_penalty=_w
+    )
+
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)
     sys.exit(cli.main(sys.argv[1:]))

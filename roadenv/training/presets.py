@@ -58,6 +58,15 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
         )
     if preset.residual_roughness and preset.residual is None:
         raise ValueError("residual_roughness needs a residual law (residual=None has no law)")
+    penalty = preset.residual_penalty
+    if (
+        isinstance(penalty, bool)
+        or not isinstance(penalty, (int, float))
+        or not 0.0 <= penalty <= 100.0
+    ):
+        raise ValueError(f"residual_penalty must be a number in [0, 100], got {penalty!r}")
+    if penalty > 0.0 and preset.residual is None:
+        raise ValueError("residual_penalty needs a residual law (residual=None has no law)")
     if not isinstance(preset.residual_env, dict):
         raise ValueError(
             f"residual_env must be a dict of RoadRide-v0 options, got {preset.residual_env!r}"
@@ -136,6 +145,9 @@ class PPOPreset:
     # The network also sees the road's roughness from the preview (agents.residual's
     # ROUGHNESS_CHANNEL): what tells the classes apart where they are drawn.
     residual_roughness: bool = False
+    # Train on the reward minus residual_penalty * mean(r^2), r the network's clipped
+    # correction (roadenv.training.residual.CorrectionPenaltyVecEnv); 0: none.
+    residual_penalty: float = 0.0
 
     @property
     def algo(self) -> str:
@@ -222,6 +234,7 @@ class SACPreset:
     residual_observe: str = "command"  # as PPOPreset.residual_observe
     residual_baseline: bool = False  # as PPOPreset.residual_baseline
     residual_roughness: bool = False  # as PPOPreset.residual_roughness
+    residual_penalty: float = 0.0  # as PPOPreset.residual_penalty
     # n-step returns (SB3's NStepReplayBuffer): the critic's target sums n discounted
     # rewards before it bootstraps, so a cost that comes some steps after the action
     # reaches the critic sooner; 1 = the one-step target.

@@ -123,7 +123,9 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
     """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states;
     a residual recipe's law wraps it first (:class:`ResidualVecEnv`), and with
     ``residual_baseline`` the law's reward on the same roads is taken off the monitored
-    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`); with
+    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`) and with
+    ``residual_penalty`` the correction's cost
+    (:class:`~roadenv.training.residual.CorrectionPenaltyVecEnv`); with
     ``action_repeat`` above 1 each step of the result is that many of the env's
     (:class:`~roadenv.training.repeat.ActionRepeatVecEnv`)."""
     from stable_baselines3.common.vec_env import VecMonitor
@@ -152,6 +154,10 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
         from roadenv.training.baseline import LawBaselineVecEnv
 
         venv = LawBaselineVecEnv(venv, base)
+    if base is not None and config.preset.residual_penalty > 0.0:
+        from roadenv.training.residual import CorrectionPenaltyVecEnv
+
+        venv = CorrectionPenaltyVecEnv(venv, config.preset.residual_penalty)
     if config.preset.action_repeat > 1:
         from roadenv.training.repeat import ActionRepeatVecEnv
 

@@ -210,3 +210,44 @@ def test_a_memory_of_another_batch_is_refused() -> None:
         ValueError, match=r"state: the law's memory holds commands of shape \(3, 4\)"
     ):
         base.law_actions(obs[:2], memory, None)
+
+
+def test_the_correction_penalty_prices_the_clipped_correction() -> None:
+    from roadenv.training.residual import CorrectionPenaltyVecEnv
+
+    n = 2
+    plain = make_sb3_vec_env(n, seed=4, monitor=False, **SHORT)
+    penalised = CorrectionPenaltyVecEnv(make_sb3_vec_env(n, seed=4, monitor=False, **SHORT), 0.3)
+    plain.reset()
+    penalised.reset()
+    a = np.array([[0.5, -0.5, 2.0, 0.0], [0.1, 0.2, -0.3, -3.0]], dtype=np.float32)
+    _, rew, _, _ = plain.step(a)
+    _, rew_p, _, _ = penalised.step(a)
+    cost = 0.3 * np.array([(0.25 + 0.25 + 1.0) / 4, (0.01 + 0.04 + 0.09 + 1.0) / 4])
+    np.testing.assert_allclose(rew - rew_p, cost, rtol=1e-5)
+
+
+def test_a_residual_penalty_shapes_the_training_reward_only(tmp_path: Path) -> None:
+    # The logged episodes keep the true reward: a run with a penalty logs what the
+    # same run without one logs, until the learning differs (here: no learning yet).
+    from roadenv.training.run import _base_env
+
+    cfg = _residual_config(64)
+    pen = dataclasses.replace(cfg, preset=dataclasses.replace(cfg.preset, residual_penalty=0.5))
+    with pytest.raises(ValueError, match=r"residual_penalty must be a number in \[0, 100\]"):
+        dataclasses.replace(cfg.preset, residual_penalty=-0.1)
+    a, b = _base_env(cfg), _base_env(pen)
+    a.reset()
+    b.reset()
+    act = np.full((cfg.n_envs, 4), 0.4, dtype=np.float32)
+    ends = 0
+    for _ in range(60):  # through an episode's end (50 steps)
+        _, ra, _, ia = a.step(act)
+        _, rb, _, ib = b.step(act)
+        np.testing.assert_allclose(ra - rb, 0.5 * 0.16, rtol=1e-5)
+        for x, y in zip(ia, ib, strict=True):
+            assert ("episode" in x) == ("episode" in y)
+            if "episode" in x:
+                assert x["episode"]["r"] == y["episode"]["r"]
+                ends += 1
+    assert ends == cfg.n_envs
