@@ -378,6 +378,7 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
             a missing vecnormalize.pkl for a run that normalised its observations.
     """
     run_dir, model_path, vn_path, cfg = _checked_run_files(path)
+    repeat = action_repeat_of(cfg)  # before any loading: a bad config is refused first
     cls = algo_class(cfg["algo"])
     try:
         model = cls.load(str(model_path), device=device)
@@ -404,7 +405,7 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
         path=run_dir,
         frame_stack=frame_stack_of(cfg),
         residual=residual_base(cfg),
-        action_repeat=action_repeat_of(cfg),
+        action_repeat=repeat,
     )
     trained = getattr(getattr(model, "observation_space", None), "shape", None)
     if trained is not None and tuple(trained) != (policy.network_width * policy.frame_stack,):

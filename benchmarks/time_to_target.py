@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from roadenv._io import atomic_write_text
+from roadenv.rundir import CONFIG_JSON, action_repeat_of, read_run_config
 from roadenv.training.callbacks import read_csv
 from roadenv.training.run import VALIDATION_CSV, time_to_target
 
@@ -41,7 +42,8 @@ def group_rows(name: str, path: Path) -> tuple[list[str], str]:
         val = read_csv(run / VALIDATION_CSV)
         hit = time_to_target(run)
         if hit is None:
-            last = int(val["timesteps"][-1]) if val else 0
+            k = action_repeat_of(read_run_config(run)) if (run / CONFIG_JSON).is_file() else 1
+            last = k * int(val["timesteps"][-1]) if val else 0  # env steps (SB3: decisions)
             rows.append(f"| {name} | {run.name} | not reached in {last:,} | |")
             steps.append(np.inf)
             walls.append(np.inf)

@@ -85,9 +85,16 @@ def action_repeat_of(doc: dict[str, Any]) -> int:
     1 for a run saved before the field)."""
     value = (doc.get("hyperparameters") or {}).get("action_repeat", 1)
     try:
-        return check_action_repeat(value)
+        k = check_action_repeat(value)
     except ValueError as exc:
         raise RunDirError(f"config.json: hyperparameters.{exc}") from exc
+    if k > 1 and frame_stack_of(doc) > 1:
+        raise RunDirError(
+            f"config.json: hyperparameters.action_repeat {k} with frame_stack "
+            f"{frame_stack_of(doc)}: a frame stack needs the policy to act at every "
+            "control step (action_repeat 1)"
+        )
+    return k
 
 
 def residual_of(doc: dict[str, Any]) -> tuple[Any, Any, dict[str, Any], Any, Any] | None:

@@ -433,6 +433,12 @@ def _key_default(
         )
     if key == "seed":
         raise SpecError(f"{src}: seeds are swept by the top-level 'seeds' list, not as a key")
+    if key == "action_repeat":
+        raise SpecError(
+            f"{src}: 'action_repeat' cannot be swept: a trial's budget counts the policy's "
+            "decisions, action_repeat env steps each, so trials with different values would "
+            "train on unequal budgets; set it in [train]"
+        )
     if key in ("algo", "preset"):
         return "", False
     if key in ("timesteps", "n_envs"):

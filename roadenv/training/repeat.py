@@ -10,11 +10,17 @@ discount ``gamma`` is per decision.
 
 A decision ends early at the step where any env's episode ends (that env's terminal
 observation and info are the ones of that step), so no episode is stepped past its
-end. The episodes of ``RoadRide-v0`` have a fixed length, so with ``k`` dividing it
-they all end on a decision's last step; only an episode that terminates early (a
-wheel off the road, an over-travel) cuts the other envs' decision short.
-:class:`agents.SB3Policy` holds the network's action for ``k`` steps from each
-episode's start, env by env, which is this rule wherever no episode ends early.
+end; SB3 discounts a decision cut short by the whole per-decision ``gamma`` all the
+same. :class:`agents.SB3Policy`, which drives an env at evaluation, holds the
+network's action for ``k`` steps from each episode's start, env by env. The two rules
+agree while no episode ends early: the episodes of ``RoadRide-v0`` have a fixed
+length, and with ``k`` dividing it every env's episodes end on a decision's last
+step. An episode that terminates early (a wheel off the road, an over-travel) cuts
+every env's decision short, and puts that env's later episodes out of step with the
+others', whose decisions each of its episode ends then cuts short too. So on
+conditions where episodes terminate early (rough roads at speed) training holds the
+action for fewer than ``k`` steps at times, while evaluation always holds it ``k``;
+the SB3 VecEnv steps its envs in lock step, so the wrapper cannot hold per env.
 
 Why: the reward's difference between two damper commands held for one 10 ms step is
 small against the return a critic estimates, and grows with the time a command is

@@ -359,7 +359,10 @@ def time_to_target(
     run_dir: str | Path, comfort_pct: float = -15.0, tyre_pct: float = 5.0
 ) -> dict[str, float] | None:
     """The first validation of a run at or below both targets: its env steps and wall
-    time [s] (``validation.csv``), or None if no validation reached them."""
+    time [s] (``validation.csv``), or None if no validation reached them. The env
+    steps are the validation's step count times the run's ``action_repeat``
+    (``config.json``; SB3 counts decisions)."""
+    from roadenv.rundir import action_repeat_of, read_run_config
     from roadenv.training.callbacks import read_csv
 
     val = read_csv(Path(run_dir) / VALIDATION_CSV)
@@ -369,7 +372,8 @@ def time_to_target(
     if hit.size == 0:
         return None
     i = int(hit[0])
-    return {"timesteps": float(val["timesteps"][i]), "wall_s": float(val["wall_s"][i])}
+    k = action_repeat_of(read_run_config(run_dir)) if (Path(run_dir) / CONFIG_JSON).is_file() else 1
+    return {"timesteps": k * float(val["timesteps"][i]), "wall_s": float(val["wall_s"][i])}
 
 
 def train(

@@ -143,6 +143,7 @@ def test_seeds_only_sweep_has_one_configuration() -> None:
         ({"grid": {"env.speed": [50]}}, "unknown key 'env.speed'; valid env keys"),
         ({"grid": {"learning_rte": [1e-3]}}, "unknown key 'learning_rte'"),
         ({"grid": {"eval_episodes": [2, 4]}}, "cannot be swept"),
+        ({"grid": {"action_repeat": [1, 4]}}, "'action_repeat' cannot be swept"),
         ({"grid": {"env.reward.tyre": [0.3, 0.3]}}, "lists a value twice"),
         ({"grid": {"gamma": [0.9, 1.5]}}, r"gamma=1.5: gamma must be in \(0, 1\]"),
         ({"grid": {"env.speed_kmh": [70, -10]}}, "env.speed_kmh=-10.0: .*speed"),

@@ -14,17 +14,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from agents import load_policy
 from agents.policy import PolicyState, SB3Policy
-from agents.residual import ResidualBase
 from roadenv import make_sb3_vec_env
 from roadenv.rundir import RunDirError, action_repeat_of
 from roadenv.training import RunOptions, make_train_config, train
 from roadenv.training.presets import get_preset, preset_from_dict, preset_to_dict
 from roadenv.training.repeat import ActionRepeatVecEnv
-from roadenv.training.residual import ResidualVecEnv
 
 PREVIEW = {"preview_points": 4, "preview_distance": 1.0, "preview_rear": True}
 SHORT = {**PREVIEW, "episode_seconds": 0.5}  # 50-step episodes
@@ -105,24 +102,6 @@ def _config(algo: str, k: int, residual: bool):  # type: ignore[no-untyped-def]
     return dataclasses.replace(cfg, preset=preset, env_kwargs=dict(SHORT))
 
 
-class _Recorder(VecEnvWrapper):
-    """The env's commands, as the wrappers above it send them."""
-
-    def __init__(self, venv: VecEnv) -> None:
-        super().__init__(venv)
-        self.sent: list[np.ndarray] = []
-
-    def reset(self) -> np.ndarray:
-        return self.venv.reset()
-
-    def step_async(self, actions: np.ndarray) -> None:
-        self.sent.append(np.array(actions, copy=True))
-        self.venv.step_async(actions)
-
-    def step_wait(self):  # type: ignore[no-untyped-def]
-        return self.venv.step_wait()
-
-
 @pytest.mark.parametrize(
     ("algo", "residual"), [("ppo", True), ("sac", True), ("ppo", False)], ids=str
 )
@@ -134,6 +113,7 @@ def test_a_saved_run_holds_its_action_as_in_training(
     from stable_baselines3.common.vec_env import VecNormalize
 
     from agents.policy import algo_class
+    from roadenv.training.run import _base_env
 
     k = 4
     cfg = _config(algo, k, residual)
@@ -143,32 +123,65 @@ def test_a_saved_run_holds_its_action_as_in_training(
     policy = load_policy(tmp_path / "r")
     assert policy.action_repeat == k
 
-    # The training stack: env, recorder, residual law, repeat, normalisation (frozen).
-    n = 2
-    rec = _Recorder(make_sb3_vec_env(n, seed=3, monitor=False, **SHORT))
-    below = ResidualVecEnv(rec, ResidualBase("preview_lqr_kf", rec, 0.5)) if residual else rec
-    venv = VecNormalize.load(str(tmp_path / "r" / "vecnormalize.pkl"), ActionRepeatVecEnv(below, k))
+    # The training stack itself (as train() builds it), normalisation frozen; the
+    # commands its native env receives are recorded.
+    stack = _base_env(cfg)
+    assert isinstance(stack, ActionRepeatVecEnv) and stack.k == k
+    venv = VecNormalize.load(str(tmp_path / "r" / "vecnormalize.pkl"), stack)
     venv.training = False
+    native = stack.unwrapped
+    sent: list[np.ndarray] = []
+    step_async = native.step_async
+
+    def record(actions: np.ndarray) -> None:
+        sent.append(np.array(actions, dtype=np.float32, copy=True))
+        step_async(actions)
+
+    native.step_async = record  # type: ignore[method-assign]
     model = algo_class(algo).load(str(tmp_path / "r" / "model.zip"), device="cpu")
     obs_net = venv.reset()
-    # A twin of the same seeds, driven by the loaded policy from raw observations.
-    twin = make_sb3_vec_env(n, seed=3, monitor=False, **SHORT)
+    # A twin on the same roads, driven by the loaded policy from raw observations.
+    n = cfg.n_envs
+    twin = make_sb3_vec_env(n, seed=cfg.env_seed, monitor=False, **cfg.env_kwargs)
     raw = twin.reset()
     state, start = None, np.ones(n, dtype=bool)
     steps = 0
     for _ in range(20):  # 80 control steps: crosses the episodes' end at 50
         net, _ = model.predict(obs_net, deterministic=True)
-        rec.sent.clear()
+        sent.clear()
         obs_net, _, done, _ = venv.step(net)
-        for sent in rec.sent:
+        for command in sent:
             got, state = policy.predict(raw, state, start, deterministic=True)
-            np.testing.assert_array_equal(got, sent.astype(np.float32))
+            np.testing.assert_array_equal(got, command)
             raw, _, start, _ = twin.step(got)
             steps += 1
         np.testing.assert_array_equal(start, done)
         if not residual:  # alone, the network's action is the command, held k steps
-            assert all(np.array_equal(s, rec.sent[0]) for s in rec.sent)
-    assert steps == 80 - 2  # two decisions cut short at the episodes' ends (48 + 2)
+            assert all(np.array_equal(c, sent[0]) for c in sent)
+    assert steps == 80 - 2  # a decision cut short at the episodes' end (12 x 4 + 2)
+
+
+def test_an_early_end_cuts_every_envs_decision() -> None:
+    # The documented limit: in lock step, one env's early end (an over-travel on a
+    # rough road) ends the decision of all at that step; evaluation holds per env.
+    rough = {"road_class": "E", "speed_kmh": 100.0, "overtravel": 0.001}
+    k = 7
+    wrapped = ActionRepeatVecEnv(make_sb3_vec_env(4, seed=0, monitor=False, **rough), k)
+    wrapped.reset()
+    core = wrapped.unwrapped.core
+    soft = np.full((4, 4), -1.0, dtype=np.float32)
+    cut = 0
+    for _ in range(100):
+        before = core.counters[:, 0].copy()
+        _, _, done, _ = wrapped.step(soft)
+        alive = np.flatnonzero(~done)
+        advance = set((core.counters[alive, 0] - before[alive]).tolist())
+        assert len(advance) <= 1  # the envs that go on all took the same steps
+        if done.any():
+            cut += bool(advance) and advance.pop() < k
+        else:
+            assert advance == {k}
+    assert cut > 0
 
 
 def test_a_held_action_state_of_another_batch_is_refused(tmp_path: Path) -> None:
@@ -182,3 +195,23 @@ def test_a_held_action_state_of_another_batch_is_refused(tmp_path: Path) -> None
         policy.predict(obs, state)
     with pytest.raises(ValueError, match="action_repeat 2 and frame_stack 2"):
         SB3Policy(policy.model, policy.train_env_kwargs, frame_stack=2, action_repeat=2)
+    # A hand-edited config.json with both is refused before the model is loaded.
+    doc = json.loads((tmp_path / "r" / "config.json").read_text())
+    doc["hyperparameters"]["frame_stack"] = 2
+    (tmp_path / "r" / "config.json").write_text(json.dumps(doc))
+    with pytest.raises(RunDirError, match="action_repeat 2 with frame_stack 2"):
+        load_policy(tmp_path / "r")
+
+
+def test_the_periodic_validation_holds_the_action(tmp_path: Path) -> None:
+    from unittest import mock
+
+    cfg = _config("ppo", 4, True)
+    opts = RunOptions(
+        eval_episodes=0, progress_bar=False, checkpoint_freq=0, eval_freq=128, eval_val_episodes=1
+    )
+    held = SB3Policy._held_actions
+    with mock.patch.object(SB3Policy, "_held_actions", autospec=True, side_effect=held) as spy:
+        train(cfg, opts, tmp_path / "r")
+    assert spy.call_count >= 50  # one 50-step validation episode at least
+    assert (tmp_path / "r" / "validation.csv").read_text().count("\n") >= 2

@@ -406,6 +406,10 @@ def test_time_to_target_is_the_first_validation_meeting_both(tmp_path: Path) -> 
     assert time_to_target(tmp_path) == {"timesteps": 3000.0, "wall_s": 14.0}
     assert time_to_target(tmp_path, comfort_pct=-25.0) is None
     assert time_to_target(tmp_path / "none") is None
+    # A run that acts every 4 control steps counts decisions: 4 env steps each.
+    doc = {"algo": "sac", "env_kwargs": {}, "hyperparameters": {"action_repeat": 4}}
+    (tmp_path / "config.json").write_text(json.dumps(doc))
+    assert time_to_target(tmp_path) == {"timesteps": 12000.0, "wall_s": 14.0}
 
 
 def test_the_reference_law_has_the_policys_information() -> None:
