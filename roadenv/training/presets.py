@@ -394,9 +394,13 @@ _SAC_FULL = SACPreset(name="sac-full", timesteps=100_000, n_envs=4, train_freq=1
 _PPO_DEFAULT = dataclasses.replace(
     _PPO_FULL,
     name="ppo-default",
-    timesteps=5_000_000,
-    gamma=0.99,
-    gae_lambda=0.98,
+    # The network acts every 2 control steps (50 Hz), its law at every step: 4 M
+    # decisions are 8 M env steps. Gamma and lambda are per decision: 0.99 and 0.98
+    # per control step.
+    action_repeat=2,
+    timesteps=4_000_000,
+    gamma=0.99**2,
+    gae_lambda=0.98**2,
     # The network also sees the law's command change, and learns on the reward
     # minus the law's own on the same roads (roadenv.training.baseline).
     **_realistic_residual(residual_observe="change", residual_baseline=True),
@@ -418,6 +422,10 @@ _PRESET_LIST: tuple[Preset, ...] = (
         _PPO_DEFAULT,
         name="ppo-general",
         timesteps=8_000_000,
+        # As models/ppo-general was trained: the network at every control step.
+        action_repeat=1,
+        gamma=0.99,
+        gae_lambda=0.98,
         residual_env={"road_class": "C", "payload_kg": 0.0},
         residual_roughness=True,
         net_arch=(256, 256),
