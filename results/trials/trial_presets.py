@@ -83,13 +83,17 @@ TRIALS["general-rough-256"] = dataclasses.replace(
     get_preset("ppo-general"), name="general-rough-256", net_arch=(256, 256)
 )
 
-# The main command's recipe with its learning rate decayed linearly to 0 over the
-# budget, from ppo-default's 3e-4 and from twice that.
-TRIALS["default-lin"] = dataclasses.replace(
-    get_preset("ppo-default"), name="default-lin", lr_schedule="linear"
+# ppo-default before it acted every 2 control steps: the network at every step, 5 M
+# steps, gamma 0.99, lambda 0.98 (models/ppo-seeds of stop 19; results/trials/
+# ppo-default-v3-seeds).
+_DEFAULT_V3 = dataclasses.replace(
+    get_preset("ppo-default"), action_repeat=1, timesteps=5_000_000, gamma=0.99, gae_lambda=0.98
 )
+# That recipe with its learning rate decayed linearly to 0 over the budget, from its
+# 3e-4 and from twice that.
+TRIALS["default-lin"] = dataclasses.replace(_DEFAULT_V3, name="default-lin", lr_schedule="linear")
 TRIALS["default-lin6"] = dataclasses.replace(
-    get_preset("ppo-default"), name="default-lin6", lr_schedule="linear", learning_rate=6e-4
+    _DEFAULT_V3, name="default-lin6", lr_schedule="linear", learning_rate=6e-4
 )
 
 # A diagnostic, not a car's recipe: residual SAC over preview_lqr on the full state
@@ -134,7 +138,7 @@ for _w in (0.02, 0.1):
 # The main command's recipe acting every 2 control steps (its law at every step): the
 # same 5 M env steps in 2.5 M decisions, gamma and lambda per decision.
 TRIALS["default-ar2"] = dataclasses.replace(
-    get_preset("ppo-default"),
+    _DEFAULT_V3,
     name="default-ar2",
     action_repeat=2,
     timesteps=2_500_000,

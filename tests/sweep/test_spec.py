@@ -302,3 +302,21 @@ def test_importing_the_package_does_not_import_ray() -> None:
         [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
     )
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize(
+    "path",
+    sorted((Path(__file__).resolve().parents[2] / "docs" / "sweeps").glob("*.toml")),
+    ids=str,
+)
+def test_the_shipped_sweeps_build_their_training_envs(path: Path) -> None:
+    # Every trial of a sweep in docs/sweeps builds the env it would train on (a
+    # preset's residual law must fit the sweep's observation).
+    import tomllib
+
+    from roadenv.training.run import _base_env
+
+    spec = parse_spec(tomllib.loads(path.read_text()), str(path))
+    for trial in spec.trials():
+        config, _ = spec.build(trial.point, trial.seed)
+        _base_env(config).close()
