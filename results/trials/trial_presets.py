@@ -84,7 +84,7 @@ TRIALS["general-rough-256"] = dataclasses.replace(
 )
 
 # ppo-default before it acted every 2 control steps: the network at every step, 5 M
-# steps, gamma 0.99, lambda 0.98 (models/ppo-seeds of stop 19; results/trials/
+# steps, gamma 0.99, lambda 0.98 (its five seeds: results/trials/
 # ppo-default-v3-seeds).
 _DEFAULT_V3 = dataclasses.replace(
     get_preset("ppo-default"), action_repeat=1, timesteps=5_000_000, gamma=0.99, gae_lambda=0.98
