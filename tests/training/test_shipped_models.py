@@ -58,16 +58,18 @@ def test_shipped_policy_meets_the_issue_targets(name: str, algo: str) -> None:
 
 def test_the_default_policy_meets_its_four_targets() -> None:
     """models/ppo (the median of the five ppo-default seeds in models/ppo-seeds: the
-    realistic observation, a residual over preview_lqr_kf) on the 50 test roads at
-    C 70 km/h: Wk -15 % or better, tyre load at most +5 %, no more bump contacts than
-    passive, and a better reward than preview_lqr_kf, the law with its information
-    (the README: -0.716 against -0.724, 1.1 % better; asserted at 0.5 % or more)."""
+    realistic observation, a residual over preview_lqr_kf acting every 2 control
+    steps) on the 50 test roads at C 70 km/h: Wk -15 % or better, tyre load at most
+    +5 %, no more bump contacts than passive, and a better reward than preview_lqr_kf,
+    the law with its information (the README: -0.7139 against -0.7238, 1.4 % better;
+    asserted at 1 % or more)."""
     from agents import make_agent
     from roadenv.training.evaluation import target_check
     from roadenv.training.presets import REALISTIC_ENV
 
     policy = load_policy(MODELS / "ppo")
     assert policy.residual is not None and policy.residual.law_name == "preview_lqr_kf"
+    assert policy.action_repeat == 2
     law = make_agent("preview_lqr_kf", make_config(**REALISTIC_ENV))
     res = evaluate(
         {"ppo": policy, "preview_lqr_kf": law}, episodes=50, seed=0, progress=False, psd=False
@@ -78,8 +80,8 @@ def test_the_default_policy_meets_its_four_targets() -> None:
     assert check.comfort_pct <= -15.0, check
     assert check.tyre_pct <= 5.0, check
     assert check.bump_contacts <= check.bump_contacts_passive, check
-    # Rewards are negative: 0.5 % better than the law's is 0.995 times it, or above.
-    assert check.reward >= 0.995 * check.reward_best_classical, check
+    # Rewards are negative: 1 % better than the law's is 0.99 times it, or above.
+    assert check.reward >= 0.99 * check.reward_best_classical, check
 
 
 def test_the_general_policy_scores_as_the_readme_says() -> None:
