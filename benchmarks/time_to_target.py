@@ -40,15 +40,16 @@ def group_rows(name: str, path: Path) -> tuple[list[str], str]:
     rows, steps, walls, bound = [], [], [], False
     for run in seed_runs(path):
         val = read_csv(run / VALIDATION_CSV)
-        hit = time_to_target(run)
+        hit = time_to_target(run)  # in env steps
+        # validation.csv counts SB3's steps: decisions of action_repeat env steps each.
+        k = action_repeat_of(read_run_config(run)) if (run / CONFIG_JSON).is_file() else 1
         if hit is None:
-            k = action_repeat_of(read_run_config(run)) if (run / CONFIG_JSON).is_file() else 1
-            last = k * int(val["timesteps"][-1]) if val else 0  # env steps (SB3: decisions)
+            last = k * int(val["timesteps"][-1]) if val else 0
             rows.append(f"| {name} | {run.name} | not reached in {last:,} | |")
             steps.append(np.inf)
             walls.append(np.inf)
             continue
-        first = bool(val) and hit["timesteps"] == float(val["timesteps"][0])
+        first = bool(val) and hit["timesteps"] == k * float(val["timesteps"][0])
         bound |= first
         mark = "<= " if first else ""
         rows.append(

@@ -388,9 +388,9 @@ _PPO_FULL = PPOPreset(
 _SAC_FULL = SACPreset(name="sac-full", timesteps=100_000, n_envs=4, train_freq=1, gradient_steps=1)
 
 # The main command's recipe: ppo-full's PPO with a longer horizon (gamma 0.99,
-# lambda 0.98: a softer damper's comfort comes at once, its cost in wheel and body
-# motion later), as a residual on the realistic observation. About 10 minutes
-# (docs/training.md: the trials behind it).
+# lambda 0.98 per control step: a softer damper's comfort comes at once, its cost in
+# wheel and body motion later), as a residual on the realistic observation, acting
+# every 2 control steps. About 9 minutes (docs/training.md: the trials behind it).
 _PPO_DEFAULT = dataclasses.replace(
     _PPO_FULL,
     name="ppo-default",
@@ -416,7 +416,8 @@ _PRESET_LIST: tuple[Preset, ...] = (
     # 40 to 110 km/h and the payload from 0 to 300 kg each episode. The residual's law
     # is scheduled on the observed speed (agents.schedule: designed every 5 km/h, class
     # C, no payload); the network (256 x 256) also sees the road's roughness from the
-    # preview. ppo-default's recipe for 8 M steps; about 45 minutes on 2 cores, and
+    # preview. ppo-default's recipe acting at every control step for 8 M steps; about
+    # 45 minutes on 2 cores, and
     # models/ppo-general is the run's validation-best checkpoint (best/, at 4 M).
     dataclasses.replace(
         _PPO_DEFAULT,
