@@ -96,7 +96,7 @@ def _config(algo: str, k: int, residual: bool):  # type: ignore[no-untyped-def]
     preset = dataclasses.replace(
         get_preset(f"{algo}-fast"), name="repeat-test", action_repeat=k, env=dict(SHORT), **extra
     )
-    cfg = make_train_config(algo, f"{algo}-fast", timesteps=256, n_envs=2)
+    cfg = make_train_config(algo, f"{algo}-fast", timesteps=256, n_envs=4)
     if algo == "sac":
         preset = dataclasses.replace(preset, learning_starts=64)
     return dataclasses.replace(cfg, preset=preset, env_kwargs=dict(SHORT))
