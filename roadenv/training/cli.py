@@ -59,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--timesteps",
         type=int,
         default=None,
-        help="training budget in env steps (default: the preset's); with --resume, a new budget continues the run to it (constant learning rate only)",
+        help="training budget in the policy's steps (default: the preset's): env steps, or decisions of action_repeat env steps each (ppo-default acts every 2); with --resume, a new budget continues the run to it (constant learning rate only)",
     )
     g.add_argument(
         "--n-envs", type=int, default=None, help="parallel training envs (default: the preset's)"
@@ -110,13 +110,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--checkpoint-freq",
         type=int,
         default=None,
-        help="env steps between checkpoints (default 100000; 0: only at the end)",
+        help="policy steps between checkpoints, as --timesteps counts them (default 100000; 0: only at the end)",
     )
     o.add_argument(
         "--eval-freq",
         type=int,
         default=None,
-        help="env steps between validation evaluations (default 0: none)",
+        help="policy steps between validation evaluations, as --timesteps counts them (default 0: none)",
     )
     o.add_argument(
         "--eval-val-episodes",
