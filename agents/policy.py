@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import LayoutSource, resolve_layout
+from agents.base import LayoutSource, resolve_layout, restart_flags
 from agents.residual import ResidualBase
 from roadenv.envs.config import make_config, merge_env_kwargs
 from roadenv.envs.observation import layout_options, observation_names
@@ -125,12 +125,7 @@ class SB3Policy:
         cfg = make_config(**env_kwargs)
         if isinstance(frame_stack, bool) or not isinstance(frame_stack, int) or frame_stack < 1:
             raise ValueError(f"frame_stack must be an integer >= 1, got {frame_stack!r}")
-        self.action_repeat = check_action_repeat(action_repeat)
-        if action_repeat > 1 and frame_stack > 1:
-            raise ValueError(
-                f"action_repeat {action_repeat} and frame_stack {frame_stack}: a frame stack "
-                "needs the policy to act at every control step (action_repeat 1)"
-            )
+        self.action_repeat = check_action_repeat(action_repeat, frame_stack)
         self.frame_stack = frame_stack
         self.model = model
         self.train_env_kwargs = dict(env_kwargs)
@@ -251,9 +246,7 @@ class SB3Policy:
                 )
             held = np.array(st.held, dtype=np.float32, copy=True)
             age = np.array(st.age, dtype=np.int64, copy=True)
-            act = age >= self.action_repeat
-            if episode_start is not None:
-                act |= np.asarray(episode_start, dtype=bool).reshape(n)
+            act = (age >= self.action_repeat) | restart_flags(self.name, episode_start, n)
         net_state = st.network
         if act.any():
             new, net_state = self._network_actions(

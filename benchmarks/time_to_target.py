@@ -20,9 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from roadenv._io import atomic_write_text
-from roadenv.rundir import CONFIG_JSON, action_repeat_of, read_run_config
 from roadenv.training.callbacks import read_csv
-from roadenv.training.run import VALIDATION_CSV, time_to_target
+from roadenv.training.run import VALIDATION_CSV, env_steps_per_step, time_to_target
 
 
 def seed_runs(path: Path) -> list[Path]:
@@ -42,7 +41,7 @@ def group_rows(name: str, path: Path) -> tuple[list[str], str]:
         val = read_csv(run / VALIDATION_CSV)
         hit = time_to_target(run)  # in env steps
         # validation.csv counts SB3's steps: decisions of action_repeat env steps each.
-        k = action_repeat_of(read_run_config(run)) if (run / CONFIG_JSON).is_file() else 1
+        k = env_steps_per_step(run)
         if hit is None:
             last = k * int(val["timesteps"][-1]) if val else 0
             rows.append(f"| {name} | {run.name} | not reached in {last:,} | |")

@@ -71,11 +71,17 @@ def frame_stack_of(doc: dict[str, Any]) -> int:
 MAX_ACTION_REPEAT = 100
 
 
-def check_action_repeat(value: Any) -> int:
-    """``value`` if it is an integer in [1, MAX_ACTION_REPEAT], else ValueError."""
+def check_action_repeat(value: Any, frame_stack: int = 1) -> int:
+    """``value`` if it is an integer in [1, MAX_ACTION_REPEAT], and 1 where the policy
+    stacks frames (``frame_stack`` above 1); else ValueError."""
     if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_ACTION_REPEAT:
         raise ValueError(
             f"action_repeat must be an integer in [1, {MAX_ACTION_REPEAT}], got {value!r}"
+        )
+    if value > 1 and frame_stack > 1:
+        raise ValueError(
+            f"action_repeat {value} and frame_stack {frame_stack}: a frame stack needs the "
+            "policy to act at every control step (action_repeat 1)"
         )
     return value
 
@@ -84,17 +90,11 @@ def action_repeat_of(doc: dict[str, Any]) -> int:
     """Every how many control steps the run's network acts (``hyperparameters.action_repeat``;
     1 for a run saved before the field)."""
     value = (doc.get("hyperparameters") or {}).get("action_repeat", 1)
+    frame_stack = frame_stack_of(doc)
     try:
-        k = check_action_repeat(value)
+        return check_action_repeat(value, frame_stack)
     except ValueError as exc:
         raise RunDirError(f"config.json: hyperparameters.{exc}") from exc
-    if k > 1 and frame_stack_of(doc) > 1:
-        raise RunDirError(
-            f"config.json: hyperparameters.action_repeat {k} with frame_stack "
-            f"{frame_stack_of(doc)}: a frame stack needs the policy to act at every "
-            "control step (action_repeat 1)"
-        )
-    return k
 
 
 def residual_of(doc: dict[str, Any]) -> tuple[Any, Any, dict[str, Any], Any, Any] | None:

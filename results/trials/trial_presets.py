@@ -135,15 +135,10 @@ for _w in (0.02, 0.1):
         _SAC, name=f"sac-bl-chg-pen{_w:g}", **_CHG, residual_penalty=_w
     )
 
-# The main command's recipe acting every 2 control steps (its law at every step): the
-# same 5 M env steps in 2.5 M decisions, gamma and lambda per decision.
+# The main command's recipe acting every 2 control steps (its law at every step) on
+# the old default's 5 M env steps: 2.5 M decisions (ppo-default's 4 M but for the budget).
 TRIALS["default-ar2"] = dataclasses.replace(
-    _DEFAULT_V3,
-    name="default-ar2",
-    action_repeat=2,
-    timesteps=2_500_000,
-    gamma=0.99**2,
-    gae_lambda=0.98**2,
+    get_preset("ppo-default"), name="default-ar2", timesteps=2_500_000
 )
 
 if __name__ == "__main__":

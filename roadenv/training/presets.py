@@ -39,12 +39,7 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
         raise ValueError(f"frame_stack must be an integer in [1, 64], got {preset.frame_stack!r}")
     if not 0.0 < preset.gamma <= 1.0:
         raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
-    check_action_repeat(preset.action_repeat)
-    if preset.action_repeat > 1 and preset.frame_stack > 1:
-        raise ValueError(
-            f"action_repeat {preset.action_repeat} and frame_stack {preset.frame_stack}: "
-            "a frame stack needs the policy to act at every control step (action_repeat 1)"
-        )
+    check_action_repeat(preset.action_repeat, preset.frame_stack)
     check_residual(preset.residual, preset.residual_scale, preset.residual_observe)
     if not isinstance(preset.residual_baseline, bool):
         raise ValueError(

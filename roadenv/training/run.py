@@ -355,6 +355,15 @@ VALIDATION_METRICS = (
 )
 
 
+def env_steps_per_step(run_dir: str | Path) -> int:
+    """Env steps per step SB3 counts in ``run_dir`` (``validation.csv``,
+    ``training.json``): its ``action_repeat`` from ``config.json``, 1 without one."""
+    from roadenv.rundir import action_repeat_of, read_run_config
+
+    path = Path(run_dir)
+    return action_repeat_of(read_run_config(path)) if (path / CONFIG_JSON).is_file() else 1
+
+
 def time_to_target(
     run_dir: str | Path, comfort_pct: float = -15.0, tyre_pct: float = 5.0
 ) -> dict[str, float] | None:
@@ -362,7 +371,6 @@ def time_to_target(
     time [s] (``validation.csv``), or None if no validation reached them. The env
     steps are the validation's step count times the run's ``action_repeat``
     (``config.json``; SB3 counts decisions)."""
-    from roadenv.rundir import action_repeat_of, read_run_config
     from roadenv.training.callbacks import read_csv
 
     val = read_csv(Path(run_dir) / VALIDATION_CSV)
@@ -372,8 +380,10 @@ def time_to_target(
     if hit.size == 0:
         return None
     i = int(hit[0])
-    k = action_repeat_of(read_run_config(run_dir)) if (Path(run_dir) / CONFIG_JSON).is_file() else 1
-    return {"timesteps": k * float(val["timesteps"][i]), "wall_s": float(val["wall_s"][i])}
+    return {
+        "timesteps": env_steps_per_step(run_dir) * float(val["timesteps"][i]),
+        "wall_s": float(val["wall_s"][i]),
+    }
 
 
 def train(

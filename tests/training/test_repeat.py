@@ -199,7 +199,7 @@ def test_a_held_action_state_of_another_batch_is_refused(tmp_path: Path) -> None
     doc = json.loads((tmp_path / "r" / "config.json").read_text())
     doc["hyperparameters"]["frame_stack"] = 2
     (tmp_path / "r" / "config.json").write_text(json.dumps(doc))
-    with pytest.raises(RunDirError, match="action_repeat 2 with frame_stack 2"):
+    with pytest.raises(RunDirError, match="action_repeat 2 and frame_stack 2"):
         load_policy(tmp_path / "r")
 
 
