@@ -141,6 +141,14 @@ TRIALS["default-ar2"] = dataclasses.replace(
     get_preset("ppo-default"), name="default-ar2", timesteps=2_500_000
 )
 
+# Longer returns and a slower actor: the drift as the critic's myopia (a delayed tyre
+# cost the bootstrapped target sees too late) or as the actor chasing the critic's
+# noise.
+TRIALS["sac-bl-chg-n30"] = dataclasses.replace(_SAC, name="sac-bl-chg-n30", **_CHG, n_step=30)
+TRIALS["sac-bl-chg-n10-lr1e-4"] = dataclasses.replace(
+    _SAC, name="sac-bl-chg-n10-lr1e-4", **_CHG, n_step=10, learning_rate=1e-4
+)
+
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)
     sys.exit(cli.main(sys.argv[1:]))
