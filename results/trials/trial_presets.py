@@ -149,6 +149,13 @@ TRIALS["sac-bl-chg-n10-lr1e-4"] = dataclasses.replace(
     _SAC, name="sac-bl-chg-n10-lr1e-4", **_CHG, n_step=10, learning_rate=1e-4
 )
 
+# Two time scales (roadenv.training.timescale): the critics at 3e-4, the actor at a
+# tenth or a third of it.
+for _tag, _ratio in (("slow10", 0.1), ("slow3", 1 / 3)):
+    TRIALS[f"sac-bl-chg-n10-{_tag}"] = dataclasses.replace(
+        _SAC, name=f"sac-bl-chg-n10-{_tag}", **_CHG, n_step=10, actor_lr_ratio=_ratio
+    )
+
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)
     sys.exit(cli.main(sys.argv[1:]))

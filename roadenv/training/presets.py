@@ -234,6 +234,10 @@ class SACPreset:
     # rewards before it bootstraps, so a cost that comes some steps after the action
     # reaches the critic sooner; 1 = the one-step target.
     n_step: int = 1
+    # Two time scales (roadenv.training.timescale): the actor learns at this fraction of
+    # learning_rate, the critics and the entropy coefficient at learning_rate; 1 = SB3's
+    # one rate for all.
+    actor_lr_ratio: float = 1.0
 
     @property
     def algo(self) -> str:
@@ -247,6 +251,9 @@ class SACPreset:
             raise ValueError(f"n_step must be an integer in [1, 1000], got {self.n_step!r}")
         if not 1 <= self.n_step <= 1000:
             raise ValueError(f"n_step must be an integer in [1, 1000], got {self.n_step!r}")
+        ratio = self.actor_lr_ratio
+        if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 0 < ratio <= 1:
+            raise ValueError(f"actor_lr_ratio must be a number in (0, 1], got {ratio!r}")
         if isinstance(self.ent_coef, str) and not self.ent_coef.startswith("auto"):
             raise ValueError(
                 f"ent_coef must be 'auto', 'auto_<init>' or a number, got {self.ent_coef!r}"

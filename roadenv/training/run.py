@@ -57,6 +57,7 @@ from roadenv.training.config import (
     config_mismatch,
     train_config_from_document,
 )
+from roadenv.training.timescale import two_timescale
 
 #: config.json field: the budgets a run had before ``--resume --timesteps`` changed it.
 BUDGET_HISTORY = "budget_history"
@@ -199,8 +200,7 @@ def make_model(
     config: TrainConfig, venv: Any, tensorboard_log: str | None = None, verbose: int = 0
 ) -> Any:
     """A fresh SB3 model of the config's algorithm and preset on ``venv``."""
-    cls = algo_class(config.algo)
-    return cls(
+    model = training_class(config)(
         "MlpPolicy",
         venv,
         seed=config.seed,
@@ -209,6 +209,27 @@ def make_model(
         tensorboard_log=tensorboard_log,
         **config.preset.sb3_kwargs(),
     )
+    return _with_actor_rate(model, config)
+
+
+def training_class(config: TrainConfig) -> Any:
+    """The class that trains the config's algorithm: SB3's, or with a slower actor.
+
+    An off-policy preset's ``actor_lr_ratio`` below 1 trains with
+    :func:`roadenv.training.timescale.two_timescale` of the algorithm's class; the saved
+    model loads with the plain class (``agents.policy.algo_class``).
+    """
+    cls = algo_class(config.algo)
+    if getattr(config.preset, "actor_lr_ratio", 1.0) == 1.0:
+        return cls
+    return two_timescale(cls)
+
+
+def _with_actor_rate(model: Any, config: TrainConfig) -> Any:
+    ratio = getattr(config.preset, "actor_lr_ratio", 1.0)
+    if ratio != 1.0:
+        model.actor_lr_ratio = float(ratio)
+    return model
 
 
 def env_rng_states(venv: Any) -> list[dict[str, Any]]:
@@ -418,7 +439,6 @@ def train(
     run = Path(run_dir)
     setup_torch(config.seed)
     digest = config.digest()
-    cls = algo_class(config.algo)
     tb = str(run / TENSORBOARD_DIR) if options.tensorboard else None
     wall_offset = 0.0
     best = -np.inf
@@ -454,7 +474,7 @@ def train(
             ) from exc
         venv.training = True
         try:
-            model = cls.load(
+            model = training_class(config).load(
                 str(ckpt.model),
                 env=with_frame_stack(venv, config),
                 device="cpu",
@@ -465,6 +485,7 @@ def train(
             raise ck.CheckpointError(
                 f"cannot load model {ckpt.model}: {type(exc).__name__}: {exc}"
             ) from exc
+        model = _with_actor_rate(model, config)
         if int(model.num_timesteps) != ckpt.num_timesteps:
             raise ck.CheckpointError(
                 f"checkpoint {ckpt.path}: model.zip is at {model.num_timesteps} steps, "

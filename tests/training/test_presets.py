@@ -66,3 +66,9 @@ def test_n_step_returns_use_sb3s_n_step_buffer_and_bad_values_are_refused() -> N
     for bad in (0, 1001, 2.5, True):
         with pytest.raises(ValueError, match=r"n_step must be an integer in \[1, 1000\]"):
             dataclasses.replace(get_preset("sac-default"), n_step=bad)
+
+
+@pytest.mark.parametrize("ratio", [0, -0.1, 1.5, True, "0.1"])
+def test_a_bad_actor_learning_rate_ratio_is_refused(ratio: object) -> None:
+    with pytest.raises(ValueError, match=r"actor_lr_ratio must be a number in \(0, 1\]"):
+        dataclasses.replace(get_preset("sac-default"), actor_lr_ratio=ratio)

@@ -428,3 +428,36 @@ def test_the_reference_law_has_the_policys_information() -> None:
     assert "preview_lqr" in same_information_laws(make_config(obs_mode="full", **{
         k: getattr(preview, k) for k in ("preview_points", "preview_distance", "preview_rear")
     }))  # fmt: skip
+
+
+def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(tmp_path: Path) -> None:
+    from stable_baselines3 import SAC
+
+    from roadenv.training.run import training_class
+
+    config = make_train_config(
+        "sac", "sac-fast", timesteps=600, n_envs=2, env_kwargs={"episode_seconds": 0.5}
+    )
+    assert training_class(config) is SAC  # ratio 1: SB3's class itself
+    preset = dataclasses.replace(config.preset, actor_lr_ratio=0.25, learning_starts=100)
+    config = dataclasses.replace(config, preset=preset)
+    assert issubclass(training_class(config), SAC) and training_class(config) is not SAC
+    run = tmp_path / "slow"
+    lr = preset.learning_rate
+    for budget in (600, 800):  # a fresh run, then resumed for longer
+        res = train(
+            dataclasses.replace(config, timesteps=budget), QUIET, run,
+            resume=budget > 600, log=open(os.devnull, "w"),
+        )  # fmt: skip
+        assert res.completed and res.num_timesteps >= budget
+        # The model loads with SB3's own class; its optimizers' rates are those of
+        # its last gradient step: the actor at a quarter of the critics' rate.
+        model = SAC.load(str(run / "model.zip"), device="cpu")
+        assert model.actor_lr_ratio == 0.25
+        rates = [
+            opt.param_groups[0]["lr"]
+            for opt in (model.actor.optimizer, model.critic.optimizer, model.ent_coef_optimizer)
+        ]
+        assert rates == pytest.approx([0.25 * lr, lr, lr])
+    doc = json.loads((run / "config.json").read_text())
+    assert doc["hyperparameters"]["actor_lr_ratio"] == 0.25

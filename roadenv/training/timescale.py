@@ -1,0 +1,41 @@
+"""Two time scales for an off-policy actor-critic: the actor learns slower than its critic.
+
+SB3's SAC (and sb3-contrib's TQC and CrossQ) give the actor, the critics and the
+entropy coefficient one learning rate. A residual policy's best correction is worth
+about 1 % of the reward, less than the error of the critic's action gradient, and at
+the critic's rate the actor follows that error away from its law (docs/training.md).
+With the actor on a slower time scale (Konda and Tsitsiklis 2000; Borkar 1997) it
+follows the critic's gradient averaged over many critic updates instead.
+
+:func:`two_timescale` derives, from an algorithm class, one whose actor learns at
+``actor_lr_ratio`` times the schedule's rate; everything else is the base class's. The
+ratio is a model attribute (saved with the model, so a resumed run keeps it). A model
+saved by the derived class loads with its base class: the weights are the same.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+from stable_baselines3.common.utils import update_learning_rate
+
+
+@functools.cache
+def two_timescale(cls: type) -> type:
+    """``cls`` (an SB3 off-policy actor-critic with ``self.actor``) with a slower actor.
+
+    Set ``model.actor_lr_ratio`` in (0, 1] on the model; 1 is the base class exactly.
+    """
+
+    class TwoTimescale(cls):  # type: ignore[misc, valid-type]
+        actor_lr_ratio: float = 1.0
+
+        def _update_learning_rate(self, optimizers: Any) -> None:
+            super()._update_learning_rate(optimizers)
+            if self.actor_lr_ratio != 1.0:
+                lr = self.lr_schedule(self._current_progress_remaining)
+                update_learning_rate(self.actor.optimizer, lr * self.actor_lr_ratio)
+
+    TwoTimescale.__name__ = TwoTimescale.__qualname__ = f"TwoTimescale{cls.__name__}"
+    return TwoTimescale
