@@ -148,6 +148,9 @@ TRIALS["sac-bl-chg-n30"] = dataclasses.replace(_SAC, name="sac-bl-chg-n30", **_C
 TRIALS["sac-bl-chg-n10-lr1e-4"] = dataclasses.replace(
     _SAC, name="sac-bl-chg-n10-lr1e-4", **_CHG, n_step=10, learning_rate=1e-4
 )
+TRIALS["sac-bl-chg-n30-lr1e-4"] = dataclasses.replace(
+    _SAC, name="sac-bl-chg-n30-lr1e-4", **_CHG, n_step=30, learning_rate=1e-4
+)
 
 # Two time scales (roadenv.training.timescale): the critics at 3e-4, the actor at a
 # tenth or a third of it.
