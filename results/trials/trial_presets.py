@@ -159,6 +159,18 @@ for _tag, _ratio in (("slow10", 0.1), ("slow3", 1 / 3)):
         _SAC, name=f"sac-bl-chg-n10-{_tag}", **_CHG, n_step=10, actor_lr_ratio=_ratio
     )
 
+# The critic's targets unscaled: VecNormalize divides the rewards by the running std of
+# the discounted return, and with the baseline that std shrinks as the policy nears
+# its law (the rewards are then the correction's gain alone), so the targets' scale
+# grows over training and the clip at 10 cuts the rare large costs.
+_RAW = presets.NormalizePreset(norm_reward=False)
+TRIALS["sac-bl-chg-n10-raw"] = dataclasses.replace(
+    _SAC, name="sac-bl-chg-n10-raw", **_CHG, n_step=10, normalize=_RAW
+)
+TRIALS["sac-bl-chg-n10-lr1e-4-raw"] = dataclasses.replace(
+    _SAC, name="sac-bl-chg-n10-lr1e-4-raw", **_CHG, n_step=10, learning_rate=1e-4, normalize=_RAW
+)
+
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)
     sys.exit(cli.main(sys.argv[1:]))
