@@ -446,6 +446,19 @@ _PRESET_LIST: tuple[Preset, ...] = (
     # ppo-default's observation and law on SAC, as the first residual recipe (the law's
     # command only, no baseline), with which its seeds were measured: about 10 minutes.
     dataclasses.replace(_SAC_FULL, name="sac-default", **_realistic_residual()),
+    # The off-policy recipe measured over seeds against the law (docs/training.md):
+    # residual SAC with ppo-default's baseline and change, 30-step returns and a
+    # learning rate of 1e-4 (at 3e-4 its critic leads the actor away from the law
+    # after 40 k steps); its model is the run's validation-best checkpoint (best/).
+    # About 12 minutes.
+    dataclasses.replace(
+        _SAC_FULL,
+        name="sac-n30",
+        timesteps=200_000,
+        learning_rate=1e-4,
+        n_step=30,
+        **_realistic_residual(residual_observe="change", residual_baseline=True),
+    ),
     _SAC_FULL,
     SACPreset(
         name="sac-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
