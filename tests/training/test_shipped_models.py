@@ -56,26 +56,32 @@ def test_shipped_policy_meets_the_issue_targets(name: str, algo: str) -> None:
     assert check.reward > check.reward_best_classical, check
 
 
-def test_the_default_policy_meets_its_four_targets() -> None:
-    """models/ppo (the median of the five ppo-default seeds in models/ppo-seeds: the
-    realistic observation, a residual over preview_lqr_kf acting every 2 control
-    steps) on the 50 test roads at C 70 km/h: Wk -15 % or better, tyre load at most
-    +5 %, no more bump contacts than passive, and a better reward than preview_lqr_kf,
-    the law with its information (the README: -0.7139 against -0.7238, 1.4 % better;
-    asserted at 1 % or more)."""
+#: The realistic-observation residuals over preview_lqr_kf: (directory, action repeat).
+REALISTIC = (("ppo", 2), ("sac-n30", 1))
+
+
+@pytest.mark.parametrize(("name", "repeat"), REALISTIC)
+def test_the_realistic_policies_meet_their_four_targets(name: str, repeat: int) -> None:
+    """models/ppo (the median of the five ppo-default seeds in models/ppo-seeds, acting
+    every 2 control steps) and models/sac-n30 (the median of the five sac-n30 seeds'
+    validation-best checkpoints, models/sac-n30-seeds) on the 50 test roads at C 70 km/h:
+    Wk -15 % or better, tyre load at most +5 %, no more bump contacts than passive, and
+    a better reward than preview_lqr_kf, the law with their information (the README:
+    -0.7139 and -0.711 against -0.7238, 1.4 % and 1.7 % better; asserted at 1 % or
+    more)."""
     from agents import make_agent
     from roadenv.training.evaluation import target_check
     from roadenv.training.presets import REALISTIC_ENV
 
-    policy = load_policy(MODELS / "ppo")
+    policy = load_policy(MODELS / name)
     assert policy.residual is not None and policy.residual.law_name == "preview_lqr_kf"
-    assert policy.action_repeat == 2
+    assert policy.action_repeat == repeat
     law = make_agent("preview_lqr_kf", make_config(**REALISTIC_ENV))
     res = evaluate(
-        {"ppo": policy, "preview_lqr_kf": law}, episodes=50, seed=0, progress=False, psd=False
+        {name: policy, "preview_lqr_kf": law}, episodes=50, seed=0, progress=False, psd=False
     )
     assert res.conditions[0].roads_match
-    check = target_check(res, "ppo", "preview_lqr_kf")
+    check = target_check(res, name, "preview_lqr_kf")
     assert check is not None
     assert check.comfort_pct <= -15.0, check
     assert check.tyre_pct <= 5.0, check
