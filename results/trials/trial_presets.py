@@ -167,9 +167,6 @@ _RAW = presets.NormalizePreset(norm_reward=False)
 TRIALS["sac-bl-chg-n10-raw"] = dataclasses.replace(
     _SAC, name="sac-bl-chg-n10-raw", **_CHG, n_step=10, normalize=_RAW
 )
-TRIALS["sac-bl-chg-n10-lr1e-4-raw"] = dataclasses.replace(
-    _SAC, name="sac-bl-chg-n10-lr1e-4-raw", **_CHG, n_step=10, learning_rate=1e-4, normalize=_RAW
-)
 
 if __name__ == "__main__":
     presets.PRESETS.update(TRIALS)

@@ -207,6 +207,13 @@ def options_from_args(args: argparse.Namespace, base: RunOptions | None = None) 
     return dataclasses.replace(b, **kw)
 
 
+def _model_path(run_dir: Path, config: Any) -> Path:
+    """The run's policy file: model.zip, or its validation-best checkpoint's."""
+    from roadenv.training.run import MODEL, policy_dir
+
+    return policy_dir(run_dir, config) / MODEL
+
+
 def _saved_options(doc: dict[str, Any]) -> RunOptions:
     saved = dict(doc.get("options") or {})
     fields = {f for f in RunOptions.__dataclass_fields__}
@@ -378,7 +385,7 @@ def _run(
         return 0
     print(
         f"trained {result.num_timesteps:,} steps in {result.total_seconds:.0f} s "
-        f"({result.steps_per_second:,.0f} steps/s this session); model: {run_dir / 'model.zip'}"
+        f"({result.steps_per_second:,.0f} steps/s this session); model: {_model_path(run_dir, config)}"
     )
     from roadenv.training.plots import plot_learning_curve
 

@@ -215,12 +215,17 @@ def evaluate_run(
 ) -> tuple[Any, TargetCheck | None]:
     """Evaluate the run's policy against passive and the baselines; write ``eval/``.
 
+    The policy is the run's ``model.zip``, or its validation-best checkpoint ``best/``
+    where the preset's ``model_checkpoint`` is ``"best"``
+    (:func:`roadenv.training.run.policy_dir`).
+
     Returns the harness's EvaluationResult and the target check (at C, 70 km/h).
     """
     import sys
 
     from agents import load_policy
     from roadenv.evaluation import evaluate, save
+    from roadenv.training.run import policy_dir
 
     out = log if log is not None else sys.stdout
     run = Path(run_dir)
@@ -242,7 +247,8 @@ def evaluate_run(
     pool: dict[str, Any] = {"passive": _law("passive", env_options)}
     for n in names:
         pool[n] = _law(n, env_options)
-    pool[agent_name] = load_policy(run, name=agent_name)
+    # The preset's model: the run's final model, or its validation-best checkpoint.
+    pool[agent_name] = load_policy(policy_dir(run, config), name=agent_name)
     result = evaluate(
         pool,
         episodes=options.eval_episodes,

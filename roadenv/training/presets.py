@@ -25,6 +25,8 @@ from roadenv.rundir import check_action_repeat
 ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
 #: Learning-rate schedules a preset may name.
 LR_SCHEDULES = ("constant", "linear")
+#: A recipe's model: the run's final model.zip, or its validation-best checkpoint best/.
+MODEL_CHECKPOINTS = ("final", "best")
 
 
 def _check_shared(preset: PPOPreset | SACPreset) -> None:
@@ -65,6 +67,14 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
     if not isinstance(preset.residual_env, dict):
         raise ValueError(
             f"residual_env must be a dict of RoadRide-v0 options, got {preset.residual_env!r}"
+        )
+    check_choice("model_checkpoint", preset.model_checkpoint, MODEL_CHECKPOINTS)
+    freq = preset.eval_freq
+    if isinstance(freq, bool) or not isinstance(freq, int) or freq < 0:
+        raise ValueError(f"eval_freq must be an integer >= 0, got {freq!r}")
+    if preset.model_checkpoint == "best" and freq == 0:
+        raise ValueError(
+            "model_checkpoint 'best' needs eval_freq > 0 (the validation that picks it)"
         )
 
 
@@ -143,6 +153,13 @@ class PPOPreset:
     # Train on the reward minus residual_penalty * mean(r^2), r the network's clipped
     # correction (roadenv.training.residual.CorrectionPenaltyVecEnv); 0: none.
     residual_penalty: float = 0.0
+
+    # The recipe's model: "final" (the run's model.zip) or "best", the run's
+    # validation-best checkpoint best/ (picked on the validation roads), which the
+    # final evaluation then evaluates. eval_freq: the recipe's validation period in
+    # SB3 steps, used when the run gives none (--eval-freq 0 or not given).
+    model_checkpoint: str = "final"
+    eval_freq: int = 0
 
     @property
     def algo(self) -> str:
@@ -238,6 +255,12 @@ class SACPreset:
     # learning_rate, the critics and the entropy coefficient at learning_rate; 1 = SB3's
     # one rate for all.
     actor_lr_ratio: float = 1.0
+    # The recipe's model: "final" (the run's model.zip) or "best", the run's
+    # validation-best checkpoint best/ (picked on the validation roads), which the
+    # final evaluation then evaluates. eval_freq: the recipe's validation period in
+    # SB3 steps, used when the run gives none (--eval-freq 0 or not given).
+    model_checkpoint: str = "final"
+    eval_freq: int = 0
 
     @property
     def algo(self) -> str:
@@ -448,15 +471,18 @@ _PRESET_LIST: tuple[Preset, ...] = (
     dataclasses.replace(_SAC_FULL, name="sac-default", **_realistic_residual()),
     # The off-policy recipe measured over seeds against the law (docs/training.md):
     # residual SAC with ppo-default's baseline and change, 30-step returns and a
-    # learning rate of 1e-4 (at 3e-4 its critic leads the actor away from the law
-    # after 40 k steps); its model is the run's validation-best checkpoint (best/).
-    # About 12 minutes.
+    # learning rate of 1e-4 (at 3e-4 it drifts from its law after 40 k to 60 k steps,
+    # at 1e-4 after 140 k to 160 k); its model is the run's validation-best
+    # checkpoint (best/, validated every 10 k steps). 14 to 16 minutes beside another
+    # run.
     dataclasses.replace(
         _SAC_FULL,
         name="sac-n30",
         timesteps=200_000,
         learning_rate=1e-4,
         n_step=30,
+        model_checkpoint="best",
+        eval_freq=10_000,
         **_realistic_residual(residual_observe="change", residual_baseline=True),
     ),
     _SAC_FULL,

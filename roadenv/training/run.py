@@ -323,6 +323,29 @@ def _save_run_files(run_dir: Path, model: Any, venv: Any) -> None:
         venv.save(str(tmp))
 
 
+def with_preset_validation(config: TrainConfig, options: RunOptions) -> RunOptions:
+    """``options`` with the preset's validation period where they give none."""
+    freq = config.preset.eval_freq
+    if options.eval_freq == 0 and freq > 0:
+        return dataclasses.replace(options, eval_freq=freq)
+    return options
+
+
+def policy_dir(run_dir: str | Path, config: TrainConfig) -> Path:
+    """Where the run's policy is: ``run_dir``, or its ``best/`` for a preset whose model
+    is the validation-best checkpoint (RunDirError if the run has none yet)."""
+    run = Path(run_dir)
+    if config.preset.model_checkpoint != "best":
+        return run
+    best = run / BEST_DIR
+    if not (best / MODEL).is_file():
+        raise RunDirError(
+            f"{run}: preset {config.preset.name!r} keeps its validation-best checkpoint, "
+            f"and {best} holds no {MODEL} (no validation has run)"
+        )
+    return best
+
+
 def _save_best(run_dir: Path, model: Any, venv: Any) -> None:
     best = run_dir / BEST_DIR
     best.mkdir(exist_ok=True)
@@ -430,13 +453,16 @@ def train(
     the result's ``interrupted`` holds the signal. On completion a final checkpoint,
     ``model.zip``, ``vecnormalize.pkl`` and ``training.json`` are written.
     ``on_validation(num_timesteps, row)`` is called after every periodic validation
-    (``options.eval_freq``), e.g. to report it to a Ray Tune scheduler.
+    (``options.eval_freq``, or the preset's ``eval_freq`` where that is 0), e.g. to
+    report it to a Ray Tune scheduler.
 
     Raises:
         RunDirError, CheckpointError: see the conditions above (one-line messages).
     """
     out = log if log is not None else sys.stdout
     run = Path(run_dir)
+    # A preset whose model is its validation-best checkpoint validates on its own period.
+    options = with_preset_validation(config, options)
     setup_torch(config.seed)
     digest = config.digest()
     tb = str(run / TENSORBOARD_DIR) if options.tensorboard else None

@@ -1,11 +1,12 @@
 """Two time scales for an off-policy actor-critic: the actor learns slower than its critic.
 
 SB3's SAC (and sb3-contrib's TQC and CrossQ) give the actor, the critics and the
-entropy coefficient one learning rate. A residual policy's best correction is worth
-about 1 % of the reward, less than the error of the critic's action gradient, and at
-the critic's rate the actor follows that error away from its law (docs/training.md).
-With the actor on a slower time scale (Konda and Tsitsiklis 2000; Borkar 1997) it
-follows the critic's gradient averaged over many critic updates instead.
+entropy coefficient one learning rate. Two time scales, the actor slower than its
+critic, are the classical condition under which an actor-critic follows the critic's
+gradient averaged over many critic updates (Borkar 1997; Konda and Tsitsiklis 2000).
+On RoadRide-v0's residual recipes it did not stop residual SAC's drift from its law:
+with the actor at a tenth or a third of the critics' 3e-4 it drifts as with one rate,
+while the whole learner at 1e-4 drifts later (docs/training.md, the trials). It is kept as a preset field for such trials.
 
 :func:`two_timescale` derives, from an algorithm class, one whose actor learns at
 ``actor_lr_ratio`` times the schedule's rate; everything else is the base class's. The
@@ -34,8 +35,13 @@ def two_timescale(cls: type) -> type:
         def _update_learning_rate(self, optimizers: Any) -> None:
             super()._update_learning_rate(optimizers)
             if self.actor_lr_ratio != 1.0:
-                lr = self.lr_schedule(self._current_progress_remaining)
-                update_learning_rate(self.actor.optimizer, lr * self.actor_lr_ratio)
+                lr = self.lr_schedule(self._current_progress_remaining) * self.actor_lr_ratio
+                update_learning_rate(self.actor.optimizer, lr)
+                self.logger.record("train/actor_learning_rate", lr)
 
-    TwoTimescale.__name__ = TwoTimescale.__qualname__ = f"TwoTimescale{cls.__name__}"
+    name = f"TwoTimescale{cls.__name__}"
+    TwoTimescale.__name__ = TwoTimescale.__qualname__ = name
+    # A module attribute under its name, so that pickle finds the class (a model sent
+    # to another process, e.g. by multiprocessing or Ray).
+    globals()[name] = TwoTimescale
     return TwoTimescale

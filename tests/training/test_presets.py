@@ -72,3 +72,29 @@ def test_n_step_returns_use_sb3s_n_step_buffer_and_bad_values_are_refused() -> N
 def test_a_bad_actor_learning_rate_ratio_is_refused(ratio: object) -> None:
     with pytest.raises(ValueError, match=r"actor_lr_ratio must be a number in \(0, 1\]"):
         dataclasses.replace(get_preset("sac-default"), actor_lr_ratio=ratio)
+
+
+def test_sac_n30_is_the_recipe_of_its_seeds() -> None:
+    """The off-policy recipe of the README's "Over seeds" (models/sac-n30-seeds)."""
+    p = get_preset("sac-n30")
+    assert (p.algo, p.timesteps, p.n_envs, p.learning_rate, p.n_step) == (
+        "sac",
+        200_000,
+        4,
+        1e-4,
+        30,
+    )
+    assert p.residual == "preview_lqr_kf" and p.residual_scale == 0.5
+    assert p.residual_baseline and p.residual_observe == "change"
+    assert (p.model_checkpoint, p.eval_freq) == ("best", 10_000)
+    assert p.actor_lr_ratio == 1.0 and p.gamma == 0.99 and p.ent_coef == "auto"
+
+
+def test_a_bad_model_checkpoint_is_refused() -> None:
+    base = get_preset("sac-default")
+    with pytest.raises(ValueError, match="model_checkpoint must be one of"):
+        dataclasses.replace(base, model_checkpoint="last")
+    with pytest.raises(ValueError, match=r"model_checkpoint 'best' needs eval_freq > 0"):
+        dataclasses.replace(base, model_checkpoint="best")
+    with pytest.raises(ValueError, match="eval_freq must be an integer >= 0"):
+        dataclasses.replace(get_preset("ppo-default"), eval_freq=-1)

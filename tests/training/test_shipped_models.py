@@ -67,7 +67,7 @@ def test_the_realistic_policies_meet_their_four_targets(name: str, repeat: int) 
     validation-best checkpoints, models/sac-n30-seeds) on the 50 test roads at C 70 km/h:
     Wk -15 % or better, tyre load at most +5 %, no more bump contacts than passive, and
     a better reward than preview_lqr_kf, the law with their information (the README:
-    -0.7139 and -0.711 against -0.7238, 1.4 % and 1.7 % better; asserted at 1 % or
+    -0.7139 and -0.7121 against -0.7238, 1.4 % and 1.6 % better; asserted at 1 % or
     more)."""
     from agents import make_agent
     from roadenv.training.evaluation import target_check

@@ -430,18 +430,21 @@ def test_the_reference_law_has_the_policys_information() -> None:
     }))  # fmt: skip
 
 
-def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(tmp_path: Path) -> None:
-    from stable_baselines3 import SAC
-
+@pytest.mark.parametrize("algo", ["sac", "tqc", "crossq"])
+def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(
+    tmp_path: Path, algo: str
+) -> None:
+    from agents.policy import algo_class
     from roadenv.training.run import training_class
 
     config = make_train_config(
-        "sac", "sac-fast", timesteps=600, n_envs=2, env_kwargs={"episode_seconds": 0.5}
+        algo, f"{algo}-fast", timesteps=600, n_envs=2, env_kwargs={"episode_seconds": 0.5}
     )
-    assert training_class(config) is SAC  # ratio 1: SB3's class itself
+    base = algo_class(algo)
+    assert training_class(config) is base  # ratio 1: the library's class itself
     preset = dataclasses.replace(config.preset, actor_lr_ratio=0.25, learning_starts=100)
     config = dataclasses.replace(config, preset=preset)
-    assert issubclass(training_class(config), SAC) and training_class(config) is not SAC
+    assert issubclass(training_class(config), base) and training_class(config) is not base
     run = tmp_path / "slow"
     lr = preset.learning_rate
     for budget in (600, 800):  # a fresh run, then resumed for longer
@@ -450,9 +453,9 @@ def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(tmp_path: Pat
             resume=budget > 600, log=open(os.devnull, "w"),
         )  # fmt: skip
         assert res.completed and res.num_timesteps >= budget
-        # The model loads with SB3's own class; its optimizers' rates are those of
-        # its last gradient step: the actor at a quarter of the critics' rate.
-        model = SAC.load(str(run / "model.zip"), device="cpu")
+        # The model loads with the library's own class; its optimizers' rates are
+        # those of its last gradient step: the actor at a quarter of the critics'.
+        model = base.load(str(run / "model.zip"), device="cpu")
         assert model.actor_lr_ratio == 0.25
         rates = [
             opt.param_groups[0]["lr"]
@@ -461,3 +464,41 @@ def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(tmp_path: Pat
         assert rates == pytest.approx([0.25 * lr, lr, lr])
     doc = json.loads((run / "config.json").read_text())
     assert doc["hyperparameters"]["actor_lr_ratio"] == 0.25
+
+
+def test_a_preset_that_keeps_its_best_checkpoint_validates_and_evaluates_it(
+    tmp_path: Path,
+) -> None:
+    """model_checkpoint="best": the run validates on the preset's period although the
+    run's options give none, and the final evaluation loads best/, not model.zip."""
+    from roadenv.rundir import RunDirError
+    from roadenv.training.evaluation import evaluate_run
+    from roadenv.training.run import policy_dir
+
+    config = make_train_config(
+        "sac", "sac-fast", timesteps=600, n_envs=2, env_kwargs={"episode_seconds": 0.5}
+    )
+    preset = dataclasses.replace(
+        config.preset, model_checkpoint="best", eval_freq=200, learning_starts=100
+    )
+    config = dataclasses.replace(config, preset=preset)
+    run = tmp_path / "best"
+    with pytest.raises(RunDirError, match="keeps its validation-best checkpoint"):
+        policy_dir(run, config)  # nothing trained yet
+    assert QUIET.eval_freq == 0
+    options = dataclasses.replace(QUIET, eval_val_episodes=1)
+    assert train(config, options, run, log=open(os.devnull, "w")).completed
+    rows = (run / "validation.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3  # validated at 200, 400 and 600 steps
+    doc = json.loads((run / "config.json").read_text())
+    assert doc["options"]["eval_freq"] == 200
+    assert policy_dir(run, config) == run / "best"
+    # The final evaluation never opens the run's own model.zip: it loads best/.
+    (run / "model.zip").write_bytes(b"not a model")
+    evaluated = dataclasses.replace(options, eval_episodes=1, baselines=("skyhook",))
+    res, _ = evaluate_run(run, config, evaluated, log=open(os.devnull, "w"))
+    assert np.isfinite(res.conditions[0].per_episode["sac"]["mean_reward"]).all()
+    assert (run / "eval" / "results.json").is_file()
+    # A preset whose model is the final one keeps the run's own model.zip.
+    final = dataclasses.replace(preset, model_checkpoint="final")
+    assert policy_dir(run, dataclasses.replace(config, preset=final)) == run
