@@ -463,6 +463,12 @@ def train(
     run = Path(run_dir)
     # A preset whose model is its validation-best checkpoint validates on its own period.
     options = with_preset_validation(config, options)
+    if config.preset.model_checkpoint == "best" and not 0 < options.eval_freq <= config.timesteps:
+        raise ValueError(
+            f"preset {config.preset.name!r} keeps its validation-best checkpoint: the budget "
+            f"({config.timesteps:,} steps) must reach a validation (eval_freq "
+            f"{options.eval_freq:,})"
+        )
     setup_torch(config.seed)
     digest = config.digest()
     tb = str(run / TENSORBOARD_DIR) if options.tensorboard else None

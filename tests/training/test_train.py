@@ -487,6 +487,10 @@ def test_a_preset_that_keeps_its_best_checkpoint_validates_and_evaluates_it(
         policy_dir(run, config)  # nothing trained yet
     assert QUIET.eval_freq == 0
     options = dataclasses.replace(QUIET, eval_val_episodes=1)
+    # A budget that never reaches a validation is refused before any work is done.
+    with pytest.raises(ValueError, match=r"must reach a validation \(eval_freq 800\)"):
+        train(config, dataclasses.replace(options, eval_freq=800), run)
+    assert not run.exists()
     assert train(config, options, run, log=open(os.devnull, "w")).completed
     rows = (run / "validation.csv").read_text().splitlines()
     assert len(rows) == 1 + 3  # validated at 200, 400 and 600 steps
