@@ -141,9 +141,9 @@ TRIALS["default-ar2"] = dataclasses.replace(
     get_preset("ppo-default"), name="default-ar2", timesteps=2_500_000
 )
 
-# Longer returns and a slower actor: the drift as the critic's myopia (a delayed tyre
-# cost the bootstrapped target sees too late) or as the actor chasing the critic's
-# noise.
+# Longer returns and a slower learner, two readings of the drift to test: the
+# critic's myopia (a delayed tyre cost the bootstrapped target sees too late), or the
+# actor chasing the critic's noise.
 TRIALS["sac-bl-chg-n30"] = dataclasses.replace(_SAC, name="sac-bl-chg-n30", **_CHG, n_step=30)
 TRIALS["sac-bl-chg-n10-lr1e-4"] = dataclasses.replace(
     _SAC, name="sac-bl-chg-n10-lr1e-4", **_CHG, n_step=10, learning_rate=1e-4
@@ -159,10 +159,11 @@ for _tag, _ratio in (("slow10", 0.1), ("slow3", 1 / 3)):
         _SAC, name=f"sac-bl-chg-n10-{_tag}", **_CHG, n_step=10, actor_lr_ratio=_ratio
     )
 
-# The critic's targets unscaled: VecNormalize divides the rewards by the running std of
-# the discounted return, and with the baseline that std shrinks as the policy nears
-# its law (the rewards are then the correction's gain alone), so the targets' scale
-# grows over training and the clip at 10 cuts the rare large costs.
+# The critic's targets unscaled. The hypothesis it tests: VecNormalize divides the
+# rewards by the running std of the discounted return, which with the baseline might
+# shrink as the policy nears its law, so that the targets' scale would grow over
+# training and the clip at 10 would cut the rare large costs. (It drifted as the
+# scaled run did: docs/training.md.)
 _RAW = presets.NormalizePreset(norm_reward=False)
 TRIALS["sac-bl-chg-n10-raw"] = dataclasses.replace(
     _SAC, name="sac-bl-chg-n10-raw", **_CHG, n_step=10, normalize=_RAW

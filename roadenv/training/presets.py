@@ -255,12 +255,8 @@ class SACPreset:
     # learning_rate, the critics and the entropy coefficient at learning_rate; 1 = SB3's
     # one rate for all.
     actor_lr_ratio: float = 1.0
-    # The recipe's model: "final" (the run's model.zip) or "best", the run's
-    # validation-best checkpoint best/ (picked on the validation roads), which the
-    # final evaluation then evaluates. eval_freq: the recipe's validation period in
-    # SB3 steps, used when the run gives none (--eval-freq 0 or not given).
-    model_checkpoint: str = "final"
-    eval_freq: int = 0
+    model_checkpoint: str = "final"  # as PPOPreset.model_checkpoint
+    eval_freq: int = 0  # as PPOPreset.eval_freq
 
     @property
     def algo(self) -> str:
