@@ -11,6 +11,7 @@ from agents import laws
 from agents.base import Controller, LayoutSource, resolve_layout
 from agents.kalman import LQRKF, PreviewLQRKF
 from agents.lqr import ClippedLQR
+from agents.mpc import MPC, PreviewMPC, PreviewMPCKF
 from agents.preview import PreviewLQR
 from agents.schedule import ScheduledLaw, is_scheduled
 
@@ -34,6 +35,9 @@ AGENTS: dict[str, type[Controller]] = {
         PreviewLQR,
         LQRKF,
         PreviewLQRKF,
+        MPC,
+        PreviewMPC,
+        PreviewMPCKF,
     )
 }
 
@@ -47,6 +51,9 @@ GAIN_NAMES: dict[str, tuple[str, ...]] = {
     "preview_lqr": ("comfort_gain", "control_weight"),
     "lqr_kf": ("comfort_gain", "control_weight"),
     "preview_lqr_kf": ("comfort_gain", "control_weight"),
+    "mpc": ("horizon", "iterations", "preview"),
+    "preview_mpc": ("horizon", "iterations", "preview"),
+    "preview_mpc_kf": ("horizon", "iterations"),
 }
 
 

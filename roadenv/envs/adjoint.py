@@ -3,6 +3,10 @@
 :class:`EpisodeGradient` fixes an episode (a configuration and a road seed) and maps a
 sequence of actions ``a`` (n_steps, 4) to the episode's reward ``R(a) = sum_k r_k``
 and to ``dR/da``, for the non-causal optimum of :mod:`roadenv.evaluation.oracle`.
+The same three compiled pieces (:func:`record_forward`, :func:`stage_roads`,
+:func:`reverse_sweep`) serve any window of an episode from any state: the receding
+horizon of :mod:`agents.mpc` runs them on the road it predicts, from the state it
+knows, over its horizon.
 
 Forward: the env's own step kernel (:func:`roadenv.envs.core._step_serial`, the physics
 of :mod:`roadenv.vehicle.core` and the reward of ``_end_of_step``) run from the state
@@ -51,7 +55,7 @@ from roadenv.vehicle.damper import action_to_damping
 
 
 @nb.njit(cache=True)
-def _forward(
+def record_forward(
     actions,
     init,
     state,
@@ -115,7 +119,7 @@ def _forward(
 
 
 @nb.njit(cache=True)
-def _stage_roads(road_b, k, rec_pos, speed, n_run, out):  # type: ignore[no-untyped-def]
+def stage_roads(road_b, k, rec_pos, speed, n_run, out):  # type: ignore[no-untyped-def]
     """Road heights under the four wheels at every RK4 stage time of every step.
 
     The stage times of step t are those of ``_step_block``: front axle at
@@ -131,7 +135,7 @@ def _stage_roads(road_b, k, rec_pos, speed, n_run, out):  # type: ignore[no-unty
 
 
 @nb.njit(cache=True)
-def _backward(n_run, rec_x, rec_c, rec_out, rec_terms, cmd, stage_road, p, opts, k, sos, grad):  # type: ignore[no-untyped-def]
+def reverse_sweep(n_run, rec_x, rec_c, rec_out, rec_terms, cmd, stage_road, p, opts, k, sos, grad):  # type: ignore[no-untyped-def]
     """The reverse sweep of the module docstring: grad (n, 4) = dR/da for steps < n_run."""
     h = k[ec.C_H]
     n_sub = int(k[ec.C_NSUB])
@@ -245,7 +249,7 @@ class EpisodeGradient:
 
     def _run(self, a: np.ndarray) -> float:
         core, w = self._core, self._work
-        steps = _forward(
+        steps = record_forward(
             a, self._init, w["state"], w["c_act"], w["pos"], w["wk"], w["counters"],
             core.params, core._opts, core._k, core._sos, core.road, self._act, w["out"],
             w["obs"], w["terms"], w["flags"], w["noise"], core._scale, self._rec_x,
@@ -270,7 +274,7 @@ class EpisodeGradient:
         total = self._run(a)
         n_run = self.steps
         if self._stage_rows < n_run:  # the road under the wheels does not depend on a
-            _stage_roads(
+            stage_roads(
                 self._core.road[0], self._core._k, self._rec_pos, self._init[2][0, 1],
                 n_run, self._stage_road,
             )  # fmt: skip
@@ -278,7 +282,7 @@ class EpisodeGradient:
         v = self.config.vehicle
         cmd = np.ascontiguousarray(action_to_damping(a, v.c_min, v.c_max))
         grad = np.empty((self.n_steps, 4))
-        _backward(
+        reverse_sweep(
             n_run, self._rec_x, self._rec_c, self._rec_out, self._rec_terms, cmd,
             self._stage_road, self._params, self._core._opts, self._core._k, self._core._sos,
             grad,

@@ -461,36 +461,7 @@ class RideCore:
 
     # ----------------------------------------------------------------------------------
     def _constants(self) -> np.ndarray:
-        cfg = self.config
-        w = cfg.reward
-        k = np.zeros(N_CONST)
-        k[C_DT] = cfg.dt
-        k[C_H] = cfg.h
-        k[C_NSUB] = cfg.substeps
-        k[C_CMIN] = cfg.vehicle.c_min
-        k[C_CMAX] = cfg.vehicle.c_max
-        k[C_WHEELBASE] = cfg.vehicle.wheelbase
-        k[C_DX] = cfg.road_dx
-        k[C_W_COMFORT] = w.comfort
-        k[C_W_ROLL] = w.roll
-        k[C_W_TYRE] = w.tyre
-        k[C_W_TRAVEL] = w.travel
-        k[C_W_BUMP] = w.bump
-        k[C_REF_COMFORT] = w.comfort_ref
-        k[C_REF_ROLL] = w.roll_ref
-        k[C_REF_TYRE] = w.tyre_ref
-        k[C_REF_TRAVEL] = w.travel_ref
-        k[C_OVERTRAVEL] = cfg.overtravel
-        k[C_LIFT_STEPS] = max(1, int(round(cfg.liftoff_seconds * cfg.control_hz)))
-        k[C_NSTEPS] = cfg.n_steps
-        k[C_OBS_FULL] = 1.0 if cfg.obs_mode == "full" else 0.0
-        k[C_NPREVIEW] = cfg.preview_points
-        k[C_PREVIEW_D] = cfg.preview_distance
-        k[C_PREVIEW_REAR] = 1.0 if cfg.preview_rear else 0.0
-        k[C_NOISE] = cfg.sensor_noise
-        k[C_TERMINAL] = TERMINAL_PENALTY_PER_STEP
-        k[C_OBS_SPEED] = 1.0 if cfg.observe_speed else 0.0
-        return k
+        return kernel_constants(self.config)
 
     @property
     def road_period(self) -> float:
@@ -657,6 +628,40 @@ class RideCore:
         :func:`roadenv.vehicle.damper.damping_to_action` for this config's car."""
         v = self.config.vehicle
         return damper.damping_to_action(np.asarray(damping, dtype=float), v.c_min, v.c_max)
+
+
+def kernel_constants(config: RideConfig) -> np.ndarray:
+    """The constants vector (N_CONST,) the kernels read (``C_*``) for one configuration."""
+    cfg = config
+    w = cfg.reward
+    k = np.zeros(N_CONST)
+    k[C_DT] = cfg.dt
+    k[C_H] = cfg.h
+    k[C_NSUB] = cfg.substeps
+    k[C_CMIN] = cfg.vehicle.c_min
+    k[C_CMAX] = cfg.vehicle.c_max
+    k[C_WHEELBASE] = cfg.vehicle.wheelbase
+    k[C_DX] = cfg.road_dx
+    k[C_W_COMFORT] = w.comfort
+    k[C_W_ROLL] = w.roll
+    k[C_W_TYRE] = w.tyre
+    k[C_W_TRAVEL] = w.travel
+    k[C_W_BUMP] = w.bump
+    k[C_REF_COMFORT] = w.comfort_ref
+    k[C_REF_ROLL] = w.roll_ref
+    k[C_REF_TYRE] = w.tyre_ref
+    k[C_REF_TRAVEL] = w.travel_ref
+    k[C_OVERTRAVEL] = cfg.overtravel
+    k[C_LIFT_STEPS] = max(1, int(round(cfg.liftoff_seconds * cfg.control_hz)))
+    k[C_NSTEPS] = cfg.n_steps
+    k[C_OBS_FULL] = 1.0 if cfg.obs_mode == "full" else 0.0
+    k[C_NPREVIEW] = cfg.preview_points
+    k[C_PREVIEW_D] = cfg.preview_distance
+    k[C_PREVIEW_REAR] = 1.0 if cfg.preview_rear else 0.0
+    k[C_NOISE] = cfg.sensor_noise
+    k[C_TERMINAL] = TERMINAL_PENALTY_PER_STEP
+    k[C_OBS_SPEED] = 1.0 if cfg.observe_speed else 0.0
+    return k
 
 
 def measured_road(config: RideConfig) -> FourWheelRoad:
