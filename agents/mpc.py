@@ -80,11 +80,11 @@ from roadenv.vehicle.damper import action_to_damping, action_to_damping_kernel, 
 from roadenv.vehicle.model import corner_matrix, static_road_gain
 
 #: Default horizon [control steps] and gradient evaluations per control step, chosen on
-#: the tuning roads (``experiments/mpc_tuning``): at C 70 the reward per step changes by
-#: less than 0.5 % over horizons of 0.3 to 0.6 s, and more iterations buy less than the
-#: warm start already gives.
+#: six tuning roads at C 70 (``experiments/mpc_tuning``): 0.4 s and 5 evaluations gave
+#: -0.492 per step, within 0.6 % of the best pair tried (0.4 s, 12: -0.486) at half its
+#: cost; 0.2 s gave -0.53, and 0.5 s no better than 0.4 s.
 DEFAULT_HORIZON = 40
-DEFAULT_ITERATIONS = 8
+DEFAULT_ITERATIONS = 5
 #: Road kept behind the rear wheels in the local buffer [m].
 _BEHIND = 1.0
 #: Armijo constant and backtracking halvings of a line search.
@@ -120,7 +120,24 @@ def _gradient(a, steps, rec, stage, p, opts, k, sos, cmd, grad):  # type: ignore
 
 
 @nb.njit(cache=True)
-def solve_window(plan, x0, c0, w0, step0, road, x_front, speed, params, opts, k, sos, scale, iterations, alpha, grad):  # type: ignore[no-untyped-def]  # noqa: E501
+def solve_window(
+    plan,
+    x0,
+    c0,
+    w0,
+    step0,
+    road,
+    x_front,
+    speed,
+    params,
+    opts,
+    k,
+    sos,
+    scale,
+    iterations,
+    alpha,
+    grad,
+):  # type: ignore[no-untyped-def]  # noqa: E501
     """Improve one window's plan in place; return (reward, warm-start reward, step, evaluations).
 
     plan (H, 4) commands in [-1, 1] (the warm start on entry, the best plan found on
@@ -546,7 +563,9 @@ class PreviewMPC(Controller):
             return np.full(read.shape[0], self._speed)
         return read[:, self._slot["speed"]].astype(np.float64)
 
-    def check_state(self, state: Any, batch: int, episode_start: Any) -> tuple[PlanState, np.ndarray]:
+    def check_state(
+        self, state: Any, batch: int, episode_start: Any
+    ) -> tuple[PlanState, np.ndarray]:
         if state is None:
             return self.horizon_solver.new_state(batch, self._memory), np.ones(batch, dtype=bool)
         if not isinstance(state, PlanState) or state.plan.shape[0] != batch:
@@ -642,7 +661,10 @@ class PreviewMPCKF(KalmanLaw):
     }
 
     def __init__(
-        self, env: LayoutSource, horizon: int = DEFAULT_HORIZON, iterations: int = DEFAULT_ITERATIONS
+        self,
+        env: LayoutSource,
+        horizon: int = DEFAULT_HORIZON,
+        iterations: int = DEFAULT_ITERATIONS,
     ) -> None:
         names, config = resolve_layout(env)
         cfg = config if config is not None else RideConfig()

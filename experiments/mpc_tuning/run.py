@@ -25,8 +25,12 @@ OUT = HERE / "results.jsonl"
 ROADS = 6
 SEED = 1000  # the tuning block (roadenv.evaluation.seeds.TUNING_SEEDS)
 OPTIONS = dict(
-    road_class="C", speed_kmh=70.0, obs_mode="full", preview_points=10,
-    preview_distance=3.0, preview_rear=True,
+    road_class="C",
+    speed_kmh=70.0,
+    obs_mode="full",
+    preview_points=10,
+    preview_distance=3.0,
+    preview_rear=True,
 )
 GRID = [(h, it) for h in (20, 30, 40, 50) for it in (3, 5, 8, 12)]
 
@@ -53,8 +57,11 @@ def main() -> None:
         with OUT.open("a") as f:
             f.write(json.dumps(row) + "\n")
         done[(h, it)] = row
-        print(f"[{n}/{len(todo)}] horizon {h} iterations {it}: {row['mean_reward']:.4f} "
-              f"({row['seconds']:.0f} s)", flush=True)
+        print(
+            f"[{n}/{len(todo)}] horizon {h} iterations {it}: {row['mean_reward']:.4f} "
+            f"({row['seconds']:.0f} s)",
+            flush=True,
+        )
     print("horizon  iterations  reward/step  s per 10 s episode (both cores)")
     for (h, it), row in sorted(done.items()):
         print(f"{h:7d}  {it:10d}  {row['mean_reward']:11.4f}  {row['seconds'] / ROADS:8.1f}")
