@@ -33,7 +33,7 @@ channel's scale, :mod:`roadenv.envs.observation`) with a floor of
 :data:`NOISE_FLOOR` of the scale (the env is noiseless by default); a previewed height
 has the error of the register's linear interpolation under the road model (a Brownian
 bridge: ``2 pi^2 a dx f (1 - f)`` at the fraction ``f`` between two register points)
-plus 0.1 mm.
+plus 0.1 mm, plus the preview sensor's own error (the env's ``preview_noise``).
 
 The steady-state gain is the dual discrete Riccati solution (``L = P C^T (C P C^T +
 R)^-1``, ``P`` the predicted covariance). The env starts each episode at rest in
@@ -197,7 +197,11 @@ def design_kalman(
             row[model.index["d0"].start] = 1.0 if side == 0 else -1.0
             heights.append(row)
             f = pos / register.dx - math.floor(pos / register.dx)
-            bridge.append(slope2 * register.dx * f * (1.0 - f) + PREVIEW_NOISE_FLOOR**2)
+            bridge.append(
+                slope2 * register.dx * f * (1.0 - f)
+                + PREVIEW_NOISE_FLOOR**2
+                + config.preview_noise**2
+            )
             channels.append(name)
         c_raw = np.vstack([c_raw, np.array(heights)])
         d_raw = np.vstack([d_raw, np.zeros((len(preview), 4))])

@@ -175,7 +175,7 @@ def solve_window(
         np.zeros((1, obs_dim), dtype=np.float32),
         np.zeros((1, ec.N_TERMS)),
         np.zeros((1, ec.N_FLAGS), dtype=np.bool_),
-        np.ones(1, dtype=np.uint64),
+        np.ones((1, 2), dtype=np.uint64),
     )
     ws = (
         s0.copy(),
@@ -188,7 +188,7 @@ def solve_window(
         np.zeros((1, obs_dim), dtype=np.float32),
         np.zeros((1, ec.N_TERMS)),
         np.zeros((1, ec.N_FLAGS), dtype=np.bool_),
-        np.ones(1, dtype=np.uint64),
+        np.ones((1, 2), dtype=np.uint64),
     )
     rec = (
         np.zeros((h_len + 1, vc.N_STATE)),
@@ -364,6 +364,7 @@ class RecedingHorizon:
         k[ec.C_NPREVIEW] = 0.0
         k[ec.C_PREVIEW_REAR] = 0.0
         k[ec.C_NOISE] = 0.0
+        k[ec.C_PREVIEW_NOISE] = 0.0
         k[ec.C_OBS_SPEED] = 0.0
         self.k = k
         self.params = vc.param_row(config.vehicle)[None, :].copy()

@@ -187,6 +187,7 @@ class RideConfig:
     preview_rear: bool = False  # also preview ahead of each rear wheel (needs preview_points)
     observe_speed: bool = False  # append the episode's forward speed [m/s] (a speedometer)
     sensor_noise: float = 0.0  # Gaussian noise std as a fraction of each channel's scale
+    preview_noise: float = 0.0  # Gaussian error std of every previewed height [m]
     # --- reward and episode end ---------------------------------------------------------
     reward: RewardWeights = field(default_factory=RewardWeights)
     liftoff_seconds: float = 0.2  # a wheel airborne this long ends the episode [s]
@@ -232,6 +233,12 @@ class RideConfig:
                 f"sensor_noise applies to obs_mode='sensors' only (the full observation is "
                 f"the exact state); got sensor_noise={self.sensor_noise!r} with "
                 f"obs_mode={self.obs_mode!r}"
+            )
+        check_in_range("preview_noise", self.preview_noise, 0.0, 1.0)
+        if self.preview_noise > 0.0 and self.preview_points == 0:
+            raise ValueError(
+                f"preview_noise needs a preview (preview_points >= 1), got preview_noise="
+                f"{self.preview_noise!r} with preview_points=0"
             )
         check_positive("liftoff_seconds", self.liftoff_seconds)
         check_positive("overtravel", self.overtravel)

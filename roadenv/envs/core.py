@@ -116,8 +116,9 @@ K_STEP, K_AIRBORNE = 0, 1
     C_NOISE,
     C_TERMINAL,
     C_OBS_SPEED,
-) = range(26)
-N_CONST = 26
+    C_PREVIEW_NOISE,
+) = range(27)
+N_CONST = 27
 
 #: Penalty per remaining control step when an episode terminates on a physical failure:
 #: three times the nominal passive cost per step, so that ending an episode early never
@@ -132,9 +133,13 @@ _SENSOR_SCALE = np.array([s for _, _, s in SENSOR_CHANNELS])
 # Kernel
 # ======================================================================================
 @nb.njit(cache=True, inline="always")
-def _gauss(noise, b):  # type: ignore[no-untyped-def]
-    """A standard normal from the env's own xorshift64* stream (Box-Muller)."""
-    s = noise[b]
+def _gauss(noise, b, stream):  # type: ignore[no-untyped-def]
+    """A standard normal from env b's own xorshift64* stream ``stream`` (Box-Muller).
+
+    Stream 0 is the sensors' noise, stream 1 the preview sensor's: independent, so
+    turning one on leaves the other's draws as they were.
+    """
+    s = noise[b, stream]
     s ^= s >> np.uint64(12)
     s ^= s << np.uint64(25)
     s ^= s >> np.uint64(27)
@@ -143,7 +148,7 @@ def _gauss(noise, b):  # type: ignore[no-untyped-def]
     s ^= s << np.uint64(25)
     s ^= s >> np.uint64(27)
     u2 = ((s * np.uint64(2685821657736338717)) >> np.uint64(11)) * (1.0 / 9007199254740992.0)
-    noise[b] = s
+    noise[b, stream] = s
     return math.sqrt(-2.0 * math.log(1.0 - u1)) * math.cos(2.0 * math.pi * u2)
 
 
@@ -178,7 +183,7 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
         if sigma > 0.0:
             for j in range(N_SENSORS):
                 if scale[j] > 0.0:
-                    o[j] += sigma * scale[j] * _gauss(noise, b)
+                    o[j] += sigma * scale[j] * _gauss(noise, b, 0)
         base = N_SENSORS
     n_prev = int(k[C_NPREVIEW])
     if n_prev > 0:
@@ -191,6 +196,11 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
                 xr = xa - k[C_WHEELBASE]
                 o[base + 2 * n_prev + j] = track_at(road[b, 0], k[C_DX], xr)
                 o[base + 3 * n_prev + j] = track_at(road[b, 1], k[C_DX], xr)
+        sigma = k[C_PREVIEW_NOISE]
+        if sigma > 0.0:  # a preview sensor's height error, on its own stream
+            n_sides = 4 if k[C_PREVIEW_REAR] != 0.0 else 2
+            for j in range(n_sides * n_prev):
+                o[base + j] += sigma * _gauss(noise, b, 1)
     if k[C_OBS_SPEED] != 0.0:  # the last channel (SPEED_CHANNEL)
         o[o.shape[0] - 1] = pos[b, 1]
 
@@ -447,7 +457,8 @@ class RideCore:
         self.start = np.zeros(b)  # front-axle distance at the episode's start [m]
         #: The obstacles of each env's episode (positions from its start), as placed.
         self.episode_obstacles: list[tuple[Obstacle, ...]] = [() for _ in range(b)]
-        self.noise = np.ones(b, dtype=np.uint64)
+        #: The noise generators' states: (B, 2), the sensors' and the preview's streams.
+        self.noise = np.ones((b, 2), dtype=np.uint64)
         self.road_class_index = np.zeros(b, dtype=np.int64)
         self.payload = np.zeros(b)
         self.out = np.zeros((b, vc.N_OUT))
@@ -543,7 +554,7 @@ class RideCore:
             self.road_class_index[i] = rng.integers(len(classes)) if len(classes) > 1 else 0
             self.pos[i, 1] = (rng.uniform(v_lo, v_hi) if v_hi > v_lo else v_lo) / 3.6
             self.payload[i] = rng.uniform(m_lo, m_hi) if m_hi > m_lo else m_lo
-            self.noise[i] = np.uint64(rng.integers(1, 2**63))
+            self.noise[i] = _noise_streams(int(rng.integers(1, 2**63)))
         for ci, synthesis in enumerate(self._synthesis):
             group = idx[self.road_class_index[idx] == ci]
             if group.size:
@@ -661,6 +672,7 @@ def kernel_constants(config: RideConfig) -> np.ndarray:
     k[C_NOISE] = cfg.sensor_noise
     k[C_TERMINAL] = TERMINAL_PENALTY_PER_STEP
     k[C_OBS_SPEED] = 1.0 if cfg.observe_speed else 0.0
+    k[C_PREVIEW_NOISE] = cfg.preview_noise
     return k
 
 
@@ -693,6 +705,18 @@ def measured_road(config: RideConfig) -> FourWheelRoad:
         f"{OBSTACLE_MARGIN:g} m",
     )
     return looped
+
+
+def _noise_streams(seed: int) -> np.ndarray:
+    """The two noise streams' start states from one drawn seed: the sensors' stream starts
+    at the seed itself (as before the preview stream existed), the preview's at its
+    SplitMix64 hash (never 0, which xorshift cannot leave)."""
+    mask = (1 << 64) - 1
+    z = (seed + 0x9E3779B97F4A7C15) & mask
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+    z ^= z >> 31
+    return np.array([seed, z or 1], dtype=np.uint64)
 
 
 def _road_samples(length: float, dx: float) -> int:

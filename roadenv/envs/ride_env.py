@@ -74,7 +74,10 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     episode's forward speed in m/s (a speedometer, noise-free).
     `sensor_noise=s` adds Gaussian noise of standard
     deviation s times a channel scale (1 m/s^2, 0.1 m/s, 0.01 m, 0.1 m/s,
-    0.02 rad/s; none on the damper state) to the sensors.
+    0.02 rad/s; none on the damper state) to the sensors. `preview_noise=e` adds a
+    Gaussian error of standard deviation e metres to every previewed height (a preview
+    sensor's height error), in either mode, drawn from the episode's seed after the
+    sensors' noise; 0 (the default) draws nothing.
 
     ## Rewards
 
@@ -125,7 +128,8 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `road_class="D"` or `("B", "C", "D")` (drawn per episode), `speed_kmh=70` or
     `(40, 100)`, `coherence="ammon" | "none" | "full"`, `compensate=True`,
     `payload_kg=(0, 300)`, `tyre="unilateral" | "linear"`, `bump_stops=True`,
-    `damper_lag=0.015`, `sensor_noise=0.0`, `obs_mode="sensors" | "full"`,
+    `damper_lag=0.015`, `sensor_noise=0.0`, `preview_noise=0.0`,
+    `obs_mode="sensors" | "full"`,
     `preview_points=0`, `preview_distance=5.0`, `preview_rear=False`,
     `observe_speed=False`,
     `episode_seconds=10`, `control_hz=100`, `substeps=2` (RK4 physics at 200 Hz),
