@@ -139,6 +139,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=None,
         help="episode length [s] (env default 10)",
     )
+    p.add_argument(
+        "--env-kwarg",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="an extra RoadRide-v0 option for every agent, laws and models alike (repeatable), "
+        "e.g. sensor_noise=0.02, preview_noise=0.002, payload_kg=300, damper_lag=0.02; the "
+        "value is read as JSON (a number, true/false, a list for a range), else as a string. "
+        "Not the agents' own layout options (obs_mode, preview_*, observe_speed, control_hz) "
+        "nor the conditions' (road_class, speed_kmh, road_file)",
+    )
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument(
         "--objectives",
@@ -184,6 +195,44 @@ def conditions_from_args(args: argparse.Namespace) -> list[tuple[str, float]]:
             f"{len(speeds)} speeds"
         )
     return check_conditions(list(zip(classes, speeds, strict=True)))
+
+
+def env_kwargs_from_args(pairs: list[str]) -> dict[str, Any]:
+    """The options of ``--env-kwarg KEY=VALUE`` (JSON values, else strings; lists as tuples).
+
+    Raises:
+        ValueError: a pair without ``=``, a key given twice, or a key that an agent's layout
+            or a condition sets (naming the option that sets it instead).
+    """
+    import json
+
+    from roadenv.envs.observation import LAYOUT_OPTIONS
+    from roadenv.evaluation.harness import CONDITION_KEYS
+
+    out: dict[str, Any] = {}
+    for pair in pairs:
+        key, sep, text = str(pair).partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"--env-kwarg must be KEY=VALUE, e.g. sensor_noise=0.02; got {pair!r}")
+        if key in out:
+            raise ValueError(f"--env-kwarg {key} is given twice")
+        if key in LAYOUT_OPTIONS:
+            raise ValueError(
+                f"--env-kwarg {key}: the observation layout is each agent's own (a law's default "
+                "options, a model's training options) and stays fixed; evaluate under noise, "
+                "payload or damper options instead"
+            )
+        if key in CONDITION_KEYS:
+            raise ValueError(f"--env-kwarg {key}: set by the conditions; use --conditions")
+        if key == "episode_seconds":
+            raise ValueError("--env-kwarg episode_seconds: use --episode-seconds")
+        try:
+            value = json.loads(text)
+        except json.JSONDecodeError:
+            value = text
+        out[key] = tuple(value) if isinstance(value, list) else value
+    return out
 
 
 def agent_names_from_args(text: str) -> list[str]:
@@ -365,14 +414,16 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out must be a directory, got the file {str(out)!r}")
-    env_options: dict[str, Any] = {}
+    env_options: dict[str, Any] = env_kwargs_from_args(list(args.env_kwarg))
     if args.episode_seconds is not None:
         env_options["episode_seconds"] = args.episode_seconds
     from agents import check_agent_name, default_env_options, load_policy, make_agent
     from roadenv.envs.config import make_config
     from roadenv.evaluation import Oracle, SeedGroup, evaluate, save, to_markdown
+    from roadenv.evaluation.harness import sensor_options
 
-    make_config(**env_options)  # a bad option fails here
+    make_config(**env_options, **({"preview_points": 1} if "preview_noise" in env_options else {}))
+    # (a bad option fails here; preview_noise is checked as the previewing agents' option)
     warm = str(args.oracle_warm_start)
     model_names = [m.name for m in models]
     if ORACLE in names and warm not in model_names:
@@ -388,7 +439,9 @@ def run(args: argparse.Namespace) -> int:
     # Each law is bound to the layout its channels come in (the harness re-binds it to
     # every condition's env).
     pool: dict[str, Any] = {
-        name: make_agent(name, make_config(**env_options, **default_env_options(name)))
+        name: make_agent(
+            name, make_config(**sensor_options({**env_options, **default_env_options(name)}))
+        )
         for name in names
         if name != ORACLE
     }

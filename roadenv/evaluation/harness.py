@@ -306,12 +306,24 @@ def _mean_psd(
 def _env_kwargs(
     base: Mapping[str, Any], name: str, agent: Any, road_class: str, speed_kmh: float
 ) -> dict[str, Any]:
-    return {
-        **base,
-        **agent_env_options(name, agent),
-        **road_options(road_class),
-        "speed_kmh": speed_kmh,
-    }
+    return sensor_options(
+        {
+            **base,
+            **agent_env_options(name, agent),
+            **road_options(road_class),
+            "speed_kmh": speed_kmh,
+        }
+    )
+
+
+def sensor_options(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``kwargs`` without ``preview_noise`` where the layout has no preview: the error of a
+    preview sensor concerns only the agents that read one (passive dampers among the
+    others)."""
+    out = dict(kwargs)
+    if not out.get("preview_points"):
+        out.pop("preview_noise", None)
+    return out
 
 
 def evaluate(
@@ -348,7 +360,8 @@ def evaluate(
             measured road, on which every agent starts its episode i at the same
             offset (drawn from seed + i).
         env_options: RoadRide-v0 options for every agent (e.g. ``episode_seconds``,
-            ``damper_lag``, ``sensor_noise``); not ``road_class``/``speed_kmh`` (set
+            ``damper_lag``, ``sensor_noise``, ``preview_noise``: the latter only for the
+            agents whose layout has a preview); not ``road_class``/``speed_kmh`` (set
             by the conditions). An agent's own ``env_options`` set only
             :data:`POLICY_ENV_KEYS` (its observation layout and control rate).
             An :class:`~roadenv.evaluation.oracle.Oracle` among the agents (at most one)
@@ -378,7 +391,7 @@ def evaluate(
     pool: dict[str, Any] = {}
     if REFERENCE not in agents:
         # Nominal passive dampers of the evaluated car (its c_min/c_max map the action).
-        pool[REFERENCE] = make_agent(REFERENCE, make_config(**base))
+        pool[REFERENCE] = make_agent(REFERENCE, make_config(**sensor_options(base)))
     for name, agent in agents.items():
         if not isinstance(agent, (Oracle, SeedGroup)) and not callable(
             getattr(agent, "predict", None)
@@ -398,7 +411,7 @@ def evaluate(
     # bound here (to the config of the env they will drive) are the ones that run.
     bound: dict[tuple[str, float, str, str | None], Any] = {}
     for cls, v in conds:
-        shared = make_config(**base, **road_options(cls), speed_kmh=v)
+        shared = make_config(**sensor_options({**base, **road_options(cls), "speed_kmh": v}))
         if shared.road_file is not None:
             measured_road(shared)  # the file, and the obstacles on it
         for name in order:
@@ -490,7 +503,11 @@ def evaluate(
                 cres.seed_versus[name] = seed_group_versus(runs, others, seed_resamples)
             if active_bound is not None and not is_road_file(cls):  # an ISO spectrum's limit
                 cres.active_bound_reward = float(
-                    active_bound(cls, v, make_config(**base, road_class=cls, speed_kmh=v))
+                    active_bound(
+                        cls,
+                        v,
+                        make_config(**sensor_options({**base, "road_class": cls, "speed_kmh": v})),
+                    )
                 )
             results.append(cres)
     finally:
