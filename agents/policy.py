@@ -273,26 +273,34 @@ class SB3Policy:
     def stack(
         self, obs: np.ndarray, stacked: np.ndarray | None, episode_start: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The frame stack after ``obs``: (observation for the model, new stack).
-
-        SB3's ``VecFrameStack`` rule: the stack rolls by one frame and the newest goes
-        last; an env whose episode starts (or with no stack yet) restarts from zeros.
-        """
-        single = obs.ndim == 1
-        batch = obs[None, :] if single else obs
-        n, d = batch.shape
-        width = d * self.frame_stack
-        if stacked is None or np.shape(stacked) != (n, width):
-            new = np.zeros((n, width), dtype=np.float32)
-        else:
-            new = np.roll(np.asarray(stacked, dtype=np.float32), -d, axis=1)
-            if episode_start is not None:
-                new[np.asarray(episode_start, dtype=bool).reshape(n)] = 0.0
-        new[:, -d:] = batch
-        return (new[0] if single else new), new
+        """The frame stack after ``obs``: :func:`stack_frames` with this policy's depth."""
+        return stack_frames(obs, stacked, episode_start, self.frame_stack)
 
     def __repr__(self) -> str:
         return f"SB3Policy({self.name!r}, path={str(self.path)!r})"
+
+
+def stack_frames(
+    obs: np.ndarray, stacked: np.ndarray | None, episode_start: np.ndarray | None, depth: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The frame stack of ``depth`` observations after ``obs``: (model input, new stack).
+
+    SB3's ``VecFrameStack`` rule: the stack rolls by one frame and the newest goes last;
+    an env whose episode starts (or with no stack yet) restarts from zeros. ``obs`` is
+    one observation (d,) or a batch (n, d); the stack is (n, d * depth) float32.
+    """
+    single = obs.ndim == 1
+    batch = obs[None, :] if single else obs
+    n, d = batch.shape
+    width = d * depth
+    if stacked is None or np.shape(stacked) != (n, width):
+        new = np.zeros((n, width), dtype=np.float32)
+    else:
+        new = np.roll(np.asarray(stacked, dtype=np.float32), -d, axis=1)
+        if episode_start is not None:
+            new[np.asarray(episode_start, dtype=bool).reshape(n)] = 0.0
+    new[:, -d:] = batch
+    return (new[0] if single else new), new
 
 
 def resolve_run(path: str | Path) -> tuple[Path, Path]:

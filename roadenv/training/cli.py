@@ -26,6 +26,7 @@ from roadenv.training.config import (
     parse_env_kwargs,
     parse_env_value,
 )
+from roadenv.training.imitation import IMITATION_JSON, IMITATION_PRESETS
 from roadenv.training.presets import PRESETS
 
 PROG = "train.py"
@@ -51,9 +52,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--preset",
-        choices=list(PRESETS),
+        choices=[*PRESETS, *IMITATION_PRESETS],
         default=None,
-        help="hyperparameter preset (default: ppo-default / sac-default)",
+        help="hyperparameter preset (default: ppo-default / sac-default); mpc-student and "
+        "mpc-student-general learn the preview MPC by DAgger (docs/training.md)",
     )
     g.add_argument(
         "--timesteps",
@@ -105,6 +107,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="continue the run in RUN_DIR from its last checkpoint",
     )
     r.add_argument("--overwrite", action="store_true", help="replace an existing run in --run-dir")
+    r.add_argument(
+        "--workers",
+        choices=("local", "ray"),
+        default="local",
+        help="where an imitation preset labels its data: local processes (one per core) or "
+        "Ray tasks (the sweep extra)",
+    )
+    r.add_argument(
+        "--ray-address",
+        default=None,
+        help="a Ray cluster's address for --workers ray (default: a local Ray on 127.0.0.1)",
+    )
     o = p.add_argument_group("checkpoints, evaluation and logging (may change on --resume)")
     o.add_argument(
         "--checkpoint-freq",
@@ -327,6 +341,13 @@ def seed_run_dir(parent: Path, seed: int) -> Path:
 
 
 def _main(args: argparse.Namespace, argv: list[str]) -> int:
+    resumed = Path(args.resume) if args.resume is not None else None
+    if args.preset in IMITATION_PRESETS or (
+        resumed is not None and (resumed / IMITATION_JSON).is_file()
+    ):
+        from roadenv.training.imitation_cli import main_imitation
+
+        return main_imitation(args, argv)
     if args.seeds is not None:
         return _main_seeds(args, argv)
     config, options, run_dir, resume = resolve(args)
