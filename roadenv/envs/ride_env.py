@@ -46,33 +46,46 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
 
     | index | name | unit | source on a real car |
     |---|---|---|---|
-    | 0-3 | body_acc_FL..RR | m/s^2 | body accelerometers above each wheel |
-    | 4-7 | body_vel_FL..RR | m/s | the same, integrated (the controller's estimate) |
-    | 8-11 | deflection_FL..RR | m | ride-height sensors, + in extension |
-    | 12-15 | deflection_rate_FL..RR | m/s | differentiated ride height |
-    | 16 | pitch_rate | rad/s | gyro |
-    | 17 | roll_rate | rad/s | gyro |
-    | 18-21 | damping_FL..RR | 1 | damper state, normalised to [-1, 1] like the action |
+    | 0-3 | `body_acc_FL..RR` | m/s^2 | body accelerometers above each wheel |
+    | 4-7 | `body_vel_FL..RR` | m/s | the same, integrated (the controller's estimate) |
+    | 8-11 | `deflection_FL..RR` | m | ride-height sensors, + in extension |
+    | 12-15 | `deflection_rate_FL..RR` | m/s | differentiated ride height |
+    | 16 | `pitch_rate` | rad/s | gyro |
+    | 17 | `roll_rate` | rad/s | gyro |
+    | 18-21 | `damping_FL..RR` | 1 | damper state, normalised to [-1, 1] like the action |
 
-    `obs_mode="full"`: the whole state, 28 entries at 100 Hz: body heave, pitch,
-    roll, the four wheel heights and all seven rates (indices 0-13, the 14 states of
-    the model, from static equilibrium), the road height under each wheel (14-17),
-    the normalised damper state (18-21), and the states of the ISO 2631 comfort
-    filter, the reward's memory (22-27: two per filter section; 8 from a 250 Hz
-    control rate, where the filter keeps its 100 Hz band limit).
+    `obs_mode="full"`: the whole state, float32, 28 entries at 100 Hz (the 14 states
+    of the model from static equilibrium, then the road, the dampers and the reward's
+    memory):
+
+    | index | name | unit | what |
+    |---|---|---|---|
+    | 0 | `heave` | m | body heave at the c.o.g. |
+    | 1 | `pitch` | rad | body pitch |
+    | 2 | `roll` | rad | body roll |
+    | 3-6 | `wheel_FL..RR` | m | wheel heights |
+    | 7 | `heave_rate` | m/s | |
+    | 8 | `pitch_rate` | rad/s | |
+    | 9 | `roll_rate` | rad/s | |
+    | 10-13 | `wheel_rate_FL..RR` | m/s | wheel vertical velocities |
+    | 14-17 | `road_FL..RR` | m | road height under each wheel |
+    | 18-21 | `damping_FL..RR` | 1 | damper state, normalised to [-1, 1] like the action |
+    | 22-27 | `comfort_filter_k` | m/s^2 | states of the ISO 2631 comfort filter, the reward's memory: two per filter section (8 from a 250 Hz control rate, where the filter keeps its 100 Hz band limit) |
+
     `env.unwrapped.observation_names` names every entry. Bounds are a physical
     envelope per unit (+-1000 m/s^2, +-50 m/s, +-10 m, +-pi rad, +-50 rad/s) and
     exactly [-1, 1] for the damper state.
 
     With `preview_points=N > 0`, 2N entries follow: road heights ahead of the left
-    then the right front wheel, at `preview_distance * (j + 1) / N` metres, as a
-    camera-equipped car sees. `preview_rear=True` adds 2N more, the same distances
-    ahead of the left then the right rear wheel; up to the wheelbase (2.97 m) that
-    is road the front wheels have already passed, which a car that records its
-    preview knows. The preview does not change the road: the same seed gives the
-    same road with or without it. `observe_speed=True` appends one last entry, the
-    episode's forward speed in m/s (a speedometer, noise-free).
-    `sensor_noise=s` adds Gaussian noise of standard
+    (`preview_left_j`) then the right (`preview_right_j`) front wheel, at
+    `preview_distance * (j + 1) / N` metres for j = 0 ... N-1, as a camera-equipped car
+    sees. `preview_rear=True` adds 2N more, the same distances ahead of the left
+    (`preview_rear_left_j`) then the right (`preview_rear_right_j`) rear wheel; up to
+    the wheelbase (2.97 m) that is road the front wheels have already passed, which a
+    car that records its preview knows. The preview does not change the road: the
+    same seed gives the same road with or without it. `observe_speed=True` appends
+    one last entry, `speed`, the episode's forward speed in m/s (a speedometer,
+    noise-free). `sensor_noise=s` adds Gaussian noise of standard
     deviation s times a channel scale (1 m/s^2, 0.1 m/s, 0.01 m, 0.1 m/s,
     0.02 rad/s; none on the damper state) to the sensors.
 
@@ -91,8 +104,11 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
 
     The references are the RMS values of nominal passive dampers at the default
     condition, so passive dampers score about -1 per step there. Weights and
-    references are fields of `RewardWeights` (`reward=` option). Every term, with
-    its coefficient applied, is in `info` (`reward_comfort`, ...), with the raw
+    references are fields of `RewardWeights` (`reward=` option, e.g.
+    `reward={"tyre": 0.55}`): the weights `comfort`, `roll`, `tyre`, `travel`, `bump`
+    and the references `comfort_ref`, `roll_ref`, `tyre_ref`, `travel_ref`. Every
+    term, with its coefficient applied, is in `info` (`reward_comfort`, `reward_roll`,
+    `reward_tyre`, `reward_travel`, `reward_bump`, `reward_terminal`), with the raw
     signals for episode ride metrics: `weighted_acc`, `body_acc`, `pitch`, `roll`,
     `tire_force` (4), `deflection` (4), `bump_force` (4), `damper_energy` (J this
     step), `damping` (4, actual N s/m), `speed_kmh`, `payload_kg`,
@@ -121,17 +137,39 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Arguments
 
     `gym.make("RoadRide-v0", **options)` with any field of
-    :class:`roadenv.envs.RideConfig` (an unknown name is a `TypeError`), e.g.
-    `road_class="D"` or `("B", "C", "D")` (drawn per episode), `speed_kmh=70` or
-    `(40, 100)`, `coherence="ammon" | "none" | "full"`, `compensate=True`,
-    `payload_kg=(0, 300)`, `tyre="unilateral" | "linear"`, `bump_stops=True`,
-    `damper_lag=0.015`, `sensor_noise=0.0`, `obs_mode="sensors" | "full"`,
-    `preview_points=0`, `preview_distance=5.0`, `preview_rear=False`,
-    `observe_speed=False`,
-    `episode_seconds=10`, `control_hz=100`, `substeps=2` (RK4 physics at 200 Hz),
-    `reward=RewardWeights(...)` or a dict of its fields,
-    `vehicle=VehicleParams(...)` or a dict, `road_file=None`, `road_joint=5.0`,
-    `obstacles=()` (a list of dicts of `ObstacleSpec`'s fields).
+    :class:`roadenv.envs.RideConfig` (an unknown name is a `TypeError` that lists the
+    valid ones; a range `(low, high)` or a tuple of classes is drawn per episode from
+    the env's `np_random`):
+
+    | option | default | what |
+    |---|---|---|
+    | `road_class` | `"C"` | ISO 8608 class A-H, or a tuple to draw from, e.g. `("B", "C", "D")` |
+    | `speed_kmh` | `70.0` | forward speed [km/h], or `(low, high)`, e.g. `(40, 100)` |
+    | `coherence` | `"ammon"` | left/right coherence: `"ammon"`, `"none"` or `"full"` |
+    | `compensate` | `True` | the seed paper's frequency compensation (eq. 20) |
+    | `road_dx` | `0.05` | road grid spacing [m] |
+    | `road_file` | `None` | a measured road (`.crg`, `.csv`, `.npz`) instead of the random one |
+    | `road_joint` | `5.0` | raised-cosine cross-fade where a measured road repeats [m] |
+    | `obstacles` | `()` | discrete obstacles: a list of dicts of `ObstacleSpec`'s fields `kind`, `position`, `height`, `length`, `side` |
+    | `vehicle` | `VehicleParams()` | the car (Table 1), or a dict of its fields |
+    | `payload_kg` | `0.0` | added sprung mass [kg], or `(low, high)`, e.g. `(0, 300)` |
+    | `tyre` | `"unilateral"` | `"unilateral"` (a wheel can lift off) or `"linear"` (the paper's) |
+    | `bump_stops` | `True` | stiff springs beyond +-`travel_limit` |
+    | `travel_limit` | `0.1` | suspension travel to the bump stops [m] |
+    | `damper_lag` | `0.015` | first-order damper time constant [s]; 0 = ideal |
+    | `episode_seconds` | `10.0` | episode length (truncation) [s] |
+    | `control_hz` | `100.0` | control rate [Hz], at least 100 |
+    | `substeps` | `2` | RK4 physics steps per control step (200 Hz by default) |
+    | `obs_mode` | `"sensors"` | `"sensors"` or `"full"` (above) |
+    | `preview_points` | `0` | road heights ahead of each previewed wheel (0: no preview) |
+    | `preview_distance` | `5.0` | preview reach ahead of each previewed wheel [m] |
+    | `preview_rear` | `False` | preview ahead of the rear wheels too (needs `preview_points`) |
+    | `observe_speed` | `False` | append the episode's speed [m/s] |
+    | `sensor_noise` | `0.0` | sensor noise, as a fraction of each channel's scale |
+    | `reward` | `RewardWeights()` | reward weights and references, or a dict of their fields |
+    | `liftoff_seconds` | `0.2` | a wheel airborne this long ends the episode [s] |
+    | `overtravel` | `0.05` | deflection this far past the bump stop ends the episode [m] |
+
     `render_mode="rgb_array"` draws a side and a rear view of the car over the road
     with the four coefficients, one frame per control step: `metadata["render_fps"]` is
     `control_hz` (100 by default), so a video recorded with `RecordVideo` plays in real
