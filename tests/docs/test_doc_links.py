@@ -8,7 +8,7 @@ from urllib.parse import unquote
 
 import pytest
 
-from tests.docs._markdown import ROOT, anchors, doc_pages, links, slug
+from ._markdown import ROOT, anchors, doc_pages, links, slug
 
 _EXTERNAL = ("http://", "https://", "mailto:")
 

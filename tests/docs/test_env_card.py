@@ -19,7 +19,8 @@ import roadenv  # noqa: F401  (registers RoadRide-v0)
 from roadenv.envs import ObstacleSpec, RewardWeights, RideConfig, RoadRideEnv
 from roadenv.envs.ride_env import RoadRideEnv as _Env
 from roadenv.vehicle.params import VehicleParams
-from tests.docs._markdown import ROOT
+
+from ._markdown import ROOT
 
 DOC = inspect.cleandoc(RoadRideEnv.__doc__ or "")
 

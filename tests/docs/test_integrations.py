@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.docs._markdown import ROOT
+from ._markdown import ROOT
 
 PAGE = ROOT / "docs" / "integrations.md"
 _SNIPPET = re.compile(

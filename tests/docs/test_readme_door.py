@@ -8,7 +8,7 @@ import re
 
 import pytest
 
-from tests.docs._markdown import ROOT, doc_pages, prose_lines
+from ._markdown import ROOT, doc_pages, prose_lines
 
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 CI = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
