@@ -26,6 +26,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "roadenv.cli.evaluate",
     "roadenv.cli.tune",
     "roadenv.cli.sweep",
+    "roadenv.cli.export",
 )
 
 

@@ -1,0 +1,86 @@
+"""``roadenv export`` (ONNX) and ``roadenv dataset`` (Minari) round trips on a small student."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from roadenv.cli.main import main
+from roadenv.training.imitation import ImitationPreset, run_imitation
+
+SMALL = ImitationPreset(
+    name="small",
+    teacher_gains={"horizon": 8, "iterations": 1},
+    train_env={"road_class": "C", "speed_kmh": 70.0, "episode_seconds": 0.5},
+    frame_stack=3,
+    net_arch=(16,),
+    rounds=1,
+    episodes=3,
+    batch_episodes=3,
+    epochs=5,
+    minibatch=64,
+)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("student")
+    run_imitation(SMALL, d, seed=0, n_procs=1, say=lambda s: None)
+    return d
+
+
+def test_onnxruntime_gives_the_policys_actions(run_dir: Path, tmp_path: Path, capsys) -> None:
+    import onnxruntime as ort
+
+    from agents import load_policy
+    from roadenv.envs.vector import RoadRideVectorEnv
+
+    out = tmp_path / "student.onnx"
+    assert main(["export", str(run_dir), "--out", str(out)]) == 0
+    policy = load_policy(run_dir)
+    session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
+    env = RoadRideVectorEnv(2, episode_seconds=0.5, **SMALL.env)
+    obs, _ = env.reset(seed=3)
+    state, stack = None, None
+    for k in range(50):
+        start = np.full(2, k == 0)
+        action, state = policy.predict(obs, state, start)
+        x, stack = policy.stack(policy.normalize(obs), stack, start)
+        (onnx_action,) = session.run(None, {"observation": x})
+        np.testing.assert_allclose(onnx_action, action, atol=1e-5)
+        obs, *_ = env.step(action)
+
+
+def test_export_refuses_a_residual_policy_and_a_bad_name(tmp_path: Path, capsys) -> None:
+    assert main(["export", "models/ppo", "--out", str(tmp_path / "p.onnx")]) == 2
+    assert "residual" in capsys.readouterr().err
+    assert main(["export", "models/ppo", "--out", str(tmp_path / "p.txt")]) == 2
+    assert ".onnx" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_minari_dataset_written_loaded_and_replayed_pays_its_rewards(
+    run_dir: Path, tmp_path: Path, monkeypatch
+) -> None:
+    import gymnasium as gym
+
+    import roadenv  # noqa: F401
+
+    assert (
+        main(["dataset", str(run_dir), "--out", str(tmp_path), "--dataset-id", "roadenv/t-v0"]) == 0
+    )
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
+    import minari
+
+    data = minari.load_dataset("roadenv/t-v0")
+    assert data.total_episodes == 3
+    env = gym.make("RoadRide-v0", **SMALL.student_env())
+    for ep in data.iterate_episodes():
+        obs, _ = env.reset(seed=int(ep.infos["road_seed"][0]))
+        np.testing.assert_array_equal(obs, ep.observations[0])
+        rewards = [env.step(a)[1] for a in ep.actions]
+        np.testing.assert_array_equal(rewards, ep.rewards)
+        assert ep.truncations[-1] and not ep.terminations.any()
+        np.testing.assert_array_equal(ep.actions, ep.infos["teacher_action"][:-1])  # round 0
