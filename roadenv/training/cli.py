@@ -347,7 +347,8 @@ def _main(args: argparse.Namespace, argv: list[str]) -> int:
     ):
         from roadenv.training.imitation_cli import main_imitation
 
-        return main_imitation(args, argv)
+        seeds = parse_seeds(args.seeds) if args.seeds is not None else None
+        return main_imitation(args, argv, seeds)
     if args.seeds is not None:
         return _main_seeds(args, argv)
     config, options, run_dir, resume = resolve(args)

@@ -36,8 +36,9 @@ def _check_args(args: argparse.Namespace) -> None:
         )
 
 
-def main_imitation(args: argparse.Namespace, argv: list[str]) -> int:
-    """Run, resume or extend over seeds an imitation preset; evaluate each run."""
+def main_imitation(args: argparse.Namespace, argv: list[str], seeds: list[int] | None) -> int:
+    """Run, resume or extend over seeds (``--seeds``, parsed) an imitation preset; evaluate
+    each run."""
     _check_args(args)
     if args.resume is not None:
         run_dir = Path(args.resume)
@@ -46,13 +47,10 @@ def main_imitation(args: argparse.Namespace, argv: list[str]) -> int:
         runs = [(run_dir, int(doc["seed"]), True)]
     else:
         preset = IMITATION_PRESETS[args.preset]
-        if args.seeds is not None:
-            from roadenv.training.cli import parse_seeds
-
+        if seeds is not None:
             if args.seed is not None:
                 raise ValueError("--seeds trains one run per seed: do not give --seed as well")
             parent = Path(args.run_dir) if args.run_dir else DEFAULT_RUNS / f"{preset.name}-seeds"
-            seeds = parse_seeds(args.seeds)
             runs = [(parent / f"seed{s}", s, (parent / f"seed{s}" / IMITATION_JSON).is_file())
                     for s in seeds]  # fmt: skip
         else:
