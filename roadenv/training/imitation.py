@@ -255,6 +255,9 @@ def fit_student(
     """
     import torch
 
+    # One thread: a small network gains nothing from more, and OpenMP's spinning threads
+    # lose badly on a machine whose cores are busy (the labelling workers).
+    torch.set_num_threads(1)
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     mean = x.mean(axis=0)
