@@ -74,6 +74,11 @@ def main() -> None:
         latency(policy, RoadRideVectorEnv(1, **CONDITION, **opts, episode_seconds=0.2))  # warm
         t, reward = latency(policy, env)
         rows.append((name, t.mean(), np.percentile(t, 99), t.sum(), reward))
+        if source not in LAWS:
+            onnx = onnx_latency(source, env)
+            if onnx is not None:
+                t, reward = onnx
+                rows.append((f"{name} (onnx)", t.mean(), np.percentile(t, 99), t.sum(), reward))
     ref = next(r[1] for r in rows if r[0] == "preview_mpc")
     print("\n(a) one core, a batch of one, C 70, one 10 s episode (the env's step excluded)")
     print(f"{'controller':<16}{'ms/step':>9}{'p99 ms':>9}{'s/episode':>11}{'x mpc':>8}"
@@ -94,6 +99,42 @@ def main() -> None:
     print(f"\n(b) {threads} threads, preview_mpc over {args.roads} roads at once: {wall:.1f} s "
           f"for one 10 s episode each ({1e3 * per:.2f} ms per env-step); 20 roads x 3 "
           f"conditions: about {3 * wall * 20 / args.roads / 60:.1f} min (target < 10 min)")  # fmt: skip
+
+
+class OnnxPolicy:
+    """A policy exported by ``roadenv export``, run by onnxruntime on one thread, with the
+    frame stack kept in numpy: what an ECU would run."""
+
+    def __init__(self, path: str, sb3_policy) -> None:
+        import onnxruntime as ort
+
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = 1
+        opts.inter_op_num_threads = 1
+        self.session = ort.InferenceSession(path, opts, providers=["CPUExecutionProvider"])
+        self.policy = sb3_policy
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        x, state = self.policy.stack(self.policy.normalize(obs), state, episode_start)
+        (action,) = self.session.run(None, {"observation": x})
+        return action, state
+
+
+def onnx_latency(path: str, env: RoadRideVectorEnv):
+    """:func:`latency` of the run exported to ONNX, or None if it does not export."""
+    import tempfile
+
+    from agents import load_policy
+    from roadenv.training.export import export_onnx
+
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            out = export_onnx(path, f"{tmp}/policy.onnx")
+        except (ValueError, ImportError):
+            return None
+        policy = OnnxPolicy(str(out), load_policy(path))
+        latency(policy, env)
+        return latency(policy, env)
 
 
 def drive(policy, env: RoadRideVectorEnv) -> None:

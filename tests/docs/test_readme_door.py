@@ -51,6 +51,19 @@ def test_benchmark_table_under_its_marker() -> None:
     assert len(rows) >= 3 and all(line.count("|") == lines[i + 1].count("|") for line in rows[:3])
 
 
+def test_benchmark_table_is_the_committed_results() -> None:
+    """The README's table is ``benchmarks/readme_table.py``'s, from results/benchmark."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("readme_table", ROOT / "benchmarks" / "readme_table.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    lines = README.splitlines()
+    i = lines.index(BENCHMARK_MARKER)
+    end = next(j for j in range(i + 1, len(lines)) if not lines[j].startswith("|"))
+    assert "\n".join(lines[i + 1 : end]) == module.table()
+
+
 def _python_blocks(text: str) -> list[str]:
     return re.findall(r"^```python\n(.*?)^```", text, re.M | re.S)
 
