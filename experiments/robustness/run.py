@@ -77,7 +77,11 @@ def main() -> None:
         doc["rows"][label] = row
         with atomic_path(out) as tmp:
             tmp.write_text(json.dumps(doc, indent=2) + "\n")
-        print(label, {k: round(v["gap_closed"], 3) for k, v in row.items() if isinstance(v, dict)}, flush=True)
+        print(
+            label,
+            {k: round(v["gap_closed"], 3) for k, v in row.items() if isinstance(v, dict)},
+            flush=True,
+        )
     lines = [
         f"C 70 km/h, {args.roads} test roads (seeds 0..{args.roads - 1}); reward per step and, in "
         "brackets, the gap closed (passive 0, the same car's oracle 1). Student: "

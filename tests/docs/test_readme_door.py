@@ -55,7 +55,9 @@ def test_benchmark_table_is_the_committed_results() -> None:
     """The README's table is ``benchmarks/readme_table.py``'s, from results/benchmark."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("readme_table", ROOT / "benchmarks" / "readme_table.py")
+    spec = importlib.util.spec_from_file_location(
+        "readme_table", ROOT / "benchmarks" / "readme_table.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     lines = README.splitlines()
