@@ -14,6 +14,8 @@ and the ``env_options`` that reproduce them::
     lqr = make_agent("lqr", gym.make("RoadRide-v0", obs_mode="full"))
     kf = make_agent("preview_lqr_kf", gym.make("RoadRide-v0", preview_points=10,
                     preview_distance=3.0, preview_rear=True))  # stateful: pass predict's state
+    mpc = make_agent("preview_mpc", gym.make("RoadRide-v0", obs_mode="full",
+                     preview_points=10, preview_distance=3.0, preview_rear=True))
     ppo = load_policy("runs/ppo_seed0")           # bound to the layout it was trained on
     # A residual policy (agents.residual) rebuilds its law and carries its memory in
     # predict's state, like preview_lqr_kf.
@@ -43,6 +45,7 @@ from agents.laws import (
     Soft,
 )
 from agents.lqr import ClippedLQR, LQRDesign, design_lqr
+from agents.mpc import MPC, PlanState, PreviewMPC, PreviewMPCKF, RecedingHorizon
 from agents.policy import PolicyState, SB3Policy, check_policy_path, load_policy
 from agents.preview import PreviewDesign, PreviewLQR, design_preview_lqr
 from agents.registry import (
@@ -61,6 +64,11 @@ __all__ = [
     "AGENTS",
     "GAIN_NAMES",
     "LQRKF",
+    "MPC",
+    "PlanState",
+    "PreviewMPC",
+    "PreviewMPCKF",
+    "RecedingHorizon",
     "TUNED_GAINS_PATH",
     "ActiveBound",
     "ClippedLQR",

@@ -642,10 +642,9 @@ class PreviewMPCKF(KalmanLaw):
     """``preview_mpc`` fed by ``preview_lqr_kf``'s Kalman filter, on the ``sensors`` observation.
 
     Args:
-        env: what the controller is bound to (a fixed speed; one road class).
+        env: what the controller is bound to (a fixed speed; one road class, whose ISO
+            8608 spectrum the filter's road model takes).
         horizon, iterations: as :class:`PreviewMPC`.
-        force_noise: accepted by the filter design only through the default
-            (:data:`agents.kalman.FORCE_NOISE`).
 
     Raises:
         ValueError: as :class:`PreviewMPC`, or a speed range (the filter's register runs
