@@ -85,7 +85,7 @@ def test_obstacles_on_the_random_road_are_their_closed_forms() -> None:
     assert [ob.kind for ob in core.episode_obstacles[0]] == ["bump", "pothole", "hump", "step"]
     # The draws before the obstacles are those of the env without them.
     assert env.core.pos[0, 1] == plain.core.pos[0, 1]
-    assert env.core.noise[0] == plain.core.noise[0]
+    np.testing.assert_array_equal(env.core.noise[0], plain.core.noise[0])
 
 
 def _lookup_of_closed_form(s: np.ndarray, start: float) -> dict[str, np.ndarray]:
