@@ -153,7 +153,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def conditions_from_args(args: argparse.Namespace) -> list[tuple[str, float]]:
     """The (class, speed) pairs of ``--conditions`` or ``--road-class``/``--speed-kmh``."""
-    classes = [str(c).upper() for c in args.road_class]
+    classes = [str(c) for c in args.road_class]  # either case: the env's config checks them
     speeds = [float(v) for v in args.speed_kmh]
     files = [str(f) for f in args.road_file]
     if files:

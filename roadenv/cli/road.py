@@ -51,7 +51,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "road at v = +-track/2 (needs the crg extra, PyOpenCRG)."
         ),
     )
-    p.add_argument("--road-class", choices=ISO_CLASSES, default="C", help="ISO 8608 class (C)")
+    p.add_argument(
+        "--road-class",
+        type=str.upper,  # either case, as RoadRide-v0's road_class
+        choices=ISO_CLASSES,
+        default="C",
+        help="ISO 8608 class, either case (C)",
+    )
     p.add_argument("--speed-kmh", type=float, default=None, help="[.npz/.csv] speed [km/h] (70)")
     p.add_argument("--duration", type=float, default=None, help="[.npz/.csv] length [s] (10)")
     p.add_argument("--fs", type=float, default=None, help="[.npz/.csv] sampling rate [Hz] (1000)")

@@ -20,10 +20,11 @@ from roadenv._validation import (
     check_positive,
 )
 from roadenv.road.io import check_road_path
+from roadenv.road.iso8608 import ISO_CLASSES, iso_class
 from roadenv.road.obstacles import OBSTACLE_KINDS, Obstacle
 from roadenv.vehicle.params import ModelOptions, VehicleParams
 
-ROAD_CLASSES = ("A", "B", "C", "D", "E", "F", "G", "H")
+ROAD_CLASSES = ISO_CLASSES
 OBS_MODES = ("sensors", "full")
 COHERENCE_MODELS = ("ammon", "none", "full")
 MIN_ROAD_LENGTH = 100.0  # m, > 1 / n_min of the ISO band (90.9 m)
@@ -193,12 +194,8 @@ class RideConfig:
     overtravel: float = 0.05  # deflection this far past the bump stop ends the episode [m]
 
     def __post_init__(self) -> None:
+        self._check_road_class()
         self._check_road_file()
-        classes = (self.road_class,) if isinstance(self.road_class, str) else self.road_class
-        if not isinstance(classes, tuple) or not classes:
-            raise ValueError(f"road_class must be one of {ROAD_CLASSES} or a tuple of them")
-        for c in classes:
-            check_choice("road_class", c, ROAD_CLASSES)
         _pair("speed_kmh", self.speed_kmh, 1.0, 250.0)
         _pair("payload_kg", self.payload_kg, 0.0, 1000.0)
         check_choice("coherence", self.coherence, COHERENCE_MODELS)
@@ -239,6 +236,18 @@ class RideConfig:
         if self.n_steps < 1:
             raise ValueError("episode_seconds * control_hz must give at least one step")
         self._check_obstacles()
+
+    def _check_road_class(self) -> None:
+        """road_class: a class or a non-empty tuple of them, kept in upper case ("c" is "C")."""
+        one = isinstance(self.road_class, str)
+        classes = (self.road_class,) if one else self.road_class
+        if not isinstance(classes, tuple) or not classes:
+            raise ValueError(
+                f"road_class must be one of {', '.join(ROAD_CLASSES)} or a tuple of them, "
+                f"got {self.road_class!r}"
+            )
+        upper = tuple(iso_class(c) for c in classes)
+        object.__setattr__(self, "road_class", upper[0] if one else upper)
 
     def _check_road_file(self) -> None:
         """road_file: None or the path of an existing road file; road_joint in its range."""

@@ -111,7 +111,7 @@ def parse_conditions(text: str) -> list[tuple[str, float]]:
             v = float(speed)
         except ValueError as exc:
             raise ValueError(f"condition {item!r}: speed must be a number in km/h") from exc
-        out.append((cls.strip().upper(), v))
+        out.append((cls.strip(), v))
     if not out:
         raise ValueError("conditions must name at least one CLASS:SPEED_KMH pair")
     return check_conditions(out)
@@ -137,6 +137,8 @@ def check_conditions(conditions: Sequence[tuple[str, float]]) -> list[tuple[str,
         cfg = make_config(**road_options(cls), speed_kmh=v)
         if cfg.road_file is not None:
             measured_road(cfg)
+        else:
+            cls = str(cfg.road_class)  # the class as the config keeps it (upper case)
         if (cls, v) in out:
             raise ValueError(f"condition {cls}:{v:g} is given twice")
         out.append((cls, v))

@@ -17,9 +17,9 @@ import numpy as np
 import scipy.fft
 from numpy.typing import ArrayLike
 
-from roadenv._validation import check_choice, check_nonnegative, check_positive
+from roadenv._validation import check_nonnegative, check_positive
 from roadenv.road.coherence import TRACK_DEFAULT
-from roadenv.road.iso8608 import ISO_CLASSES, RoadSpectrum
+from roadenv.road.iso8608 import RoadSpectrum, iso_class
 from roadenv.road.profile import WHEELBASE_DEFAULT, FourWheelProfile, FourWheelRoad
 from roadenv.road.synthesis import CoherenceSpec, as_generator, prepare_lr_synthesis
 
@@ -29,7 +29,7 @@ def _resolve_spectrum(road_class: str | None, spectrum: RoadSpectrum | None) -> 
         if not isinstance(spectrum, RoadSpectrum):
             raise ValueError(f"spectrum must be a RoadSpectrum, got {spectrum!r}")
         return spectrum
-    return RoadSpectrum.from_class(check_choice("road_class", road_class or "C", ISO_CLASSES))
+    return RoadSpectrum.from_class(road_class or "C")
 
 
 def generate_road(
@@ -61,7 +61,7 @@ def generate_road(
         fast_length: round N up to a fast FFT length (scipy.fft.next_fast_len).
     """
     if road_class is not None:
-        check_choice("road_class", road_class, ISO_CLASSES)
+        road_class = iso_class(road_class)
     spec = _resolve_spectrum(road_class, spectrum)
     length = check_positive("length_m", length_m)
     dx = check_positive("dx", dx)

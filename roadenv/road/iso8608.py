@@ -24,11 +24,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from roadenv._validation import check_choice, check_in_range, check_positive
+from roadenv._validation import check_in_range, check_positive
 
 #: Reference spatial frequency of ISO 8608 [cycles/m].
 N0: float = 0.1
@@ -41,6 +42,21 @@ N_MAX_DEFAULT: float = 2.83
 
 #: ISO 8608 road classes.
 ISO_CLASSES: tuple[str, ...] = ("A", "B", "C", "D", "E", "F", "G", "H")
+
+
+def iso_class(value: Any, name: str = "road_class") -> str:
+    """``value`` as an ISO 8608 class letter in upper case (``"c"`` gives ``"C"``).
+
+    The one check of a class name: the env's config, the road generators and the
+    spectra all accept either case through it.
+
+    Raises:
+        ValueError: ``value`` is not a letter A..H (either case), naming ``name``.
+    """
+    if isinstance(value, str) and value.upper() in ISO_CLASSES:
+        return value.upper()
+    raise ValueError(f"{name} must be one of {', '.join(ISO_CLASSES)} (either case); got {value!r}")
+
 
 #: Geometric-mean Gd(n0) of each class, n-form, n0 = 0.1 cycles/m [m^3].
 ISO_CLASS_GD_N0: dict[str, float] = {c: 16e-6 * 4.0**i for i, c in enumerate(ISO_CLASSES)}
@@ -122,7 +138,7 @@ class RoadSpectrum:
         n_max: float = N_MAX_DEFAULT,
     ) -> RoadSpectrum:
         """Spectrum of ISO class ``road_class`` (A..H) at its geometric-mean Gd(n0)."""
-        c = check_choice("road_class", road_class, ISO_CLASSES)
+        c = iso_class(road_class)
         return cls(ISO_CLASS_GD_N0[c], waviness=waviness, n_min=n_min, n_max=n_max)
 
     @property

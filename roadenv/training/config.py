@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from roadenv.envs.config import RewardWeights, RideConfig, make_config, merge_env_kwargs
+from roadenv.road.iso8608 import iso_class
 from roadenv.rundir import ALGOS
 from roadenv.training.presets import (
     DEFAULT_PRESET,
@@ -127,7 +128,7 @@ def parse_env_value(key: str, raw: str) -> Any:
         items = [x for x in raw.split(",")]
         values = [_parse_scalar(key, x, like) for x in items]
         if key == "road_class":
-            values = [str(v).upper() for v in values]
+            values = [iso_class(v) for v in values]
         return values[0] if len(values) == 1 else tuple(values)
     return _parse_scalar(key, raw, default)
 

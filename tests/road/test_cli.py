@@ -351,3 +351,14 @@ def test_road_obstacles_on_a_crg(tmp_path: Path) -> None:
     hump = Obstacle("hump", 30.0, 0.07, 3.7).profile(ref.x)
     for mine, orig in ((back.left, ref.left), (back.right, ref.right)):
         np.testing.assert_allclose(mine - orig, hump, rtol=0, atol=1e-15)
+
+
+def test_road_takes_a_lower_case_class(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``--road-class d`` is class D, as RoadRide-v0's ``road_class="d"``."""
+    files = []
+    for cls in ("d", "D"):
+        out = tmp_path / f"road_{cls}.npz"
+        assert main(["road", "--road-class", cls, "--duration", "1", "--out", str(out)]) == 0
+        assert "class D," in capsys.readouterr().out
+        files.append(load_road(out).heights)
+    np.testing.assert_array_equal(files[0], files[1])
