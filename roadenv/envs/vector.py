@@ -26,7 +26,9 @@ class RoadRideVectorEnv(VectorEnv):
     """N RoadRide-v0 envs stepped together; env i seeded ``seed + i`` equals a single env
     seeded ``seed + i``. See :class:`roadenv.envs.RoadRideEnv` for the env card.
 
-    ``autoreset_mode`` is one of Gymnasium's :class:`~gymnasium.vector.AutoresetMode`:
+    ``autoreset_mode`` is one of Gymnasium's :class:`~gymnasium.vector.AutoresetMode`
+    (or its value, ``"NextStep"``, or ``"next-step"``, ``"same-step"``, ``"disabled"``
+    in any case):
 
     - ``NEXT_STEP`` (default): the step after an episode ends resets that env (its
       action is ignored, its reward is 0 and both flags are False);
@@ -179,13 +181,18 @@ class RoadRideVectorEnv(VectorEnv):
 
 
 def _autoreset_mode(mode: str | AutoresetMode) -> AutoresetMode:
-    """An :class:`AutoresetMode` from itself or its value ('NextStep', 'SameStep', 'Disabled')."""
+    """An :class:`AutoresetMode` from itself, its value (``NextStep``, ``SameStep``,
+    ``Disabled``) or its name, in any case and with ``-`` or ``_`` between the words
+    (``next-step``, ``same_step``, ``DISABLED``)."""
     if isinstance(mode, AutoresetMode):
         return mode
-    for m in AutoresetMode:
-        if mode in (m.value, m.name, m.name.lower()):
-            return m
+    if isinstance(mode, str):
+        key = mode.replace("-", "").replace("_", "").lower()
+        for m in AutoresetMode:
+            if key == m.value.lower():
+                return m
     raise ValueError(
         f"autoreset_mode must be one of {', '.join(m.value for m in AutoresetMode)} "
-        f"(gymnasium.vector.AutoresetMode), got {mode!r}"
+        "(gymnasium.vector.AutoresetMode; also next-step, same-step, disabled in any "
+        f"case), got {mode!r}"
     )

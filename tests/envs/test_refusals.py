@@ -149,6 +149,24 @@ def test_bad_autoreset_mode() -> None:
     assert RoadRideVectorEnv(2, autoreset_mode="SameStep", **SHORT).autoreset_mode == (
         AutoresetMode.SAME_STEP
     )
+    with pytest.raises(ValueError, match="also next-step, same-step, disabled"):
+        RoadRideVectorEnv(2, autoreset_mode=1, **SHORT)
+
+
+@pytest.mark.parametrize(
+    ("spelling", "mode"),
+    [
+        ("next-step", AutoresetMode.NEXT_STEP),
+        ("Same-Step", AutoresetMode.SAME_STEP),
+        ("DISABLED", AutoresetMode.DISABLED),
+        ("same_step", AutoresetMode.SAME_STEP),
+        ("NextStep", AutoresetMode.NEXT_STEP),
+    ],
+)
+def test_make_vec_takes_the_spelled_autoreset_modes(spelling: str, mode: AutoresetMode) -> None:
+    venv = gym.make_vec("RoadRide-v0", num_envs=2, autoreset_mode=spelling, **SHORT)
+    assert venv.unwrapped.autoreset_mode is mode
+    assert venv.metadata["autoreset_mode"] is mode
 
 
 def test_disabled_autoreset_refuses_to_step_an_ended_env() -> None:
