@@ -82,12 +82,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "t-test), a summary table, CSV, JSON and figures."
         ),
     )
+    from agents.registry import AGENTS
+
     p.add_argument(
         "--agents",
         default="",
-        help="comma-separated classical laws (passive, soft, hard, skyhook, skyhook_onoff, "
-        "groundhook, hybrid, add, sh_add, lqr) or 'all', and 'oracle' (the non-causal "
-        "semi-active optimum on each road; not in 'all'); passive is always included",
+        help=f"comma-separated laws of the registry ({', '.join(AGENTS)}) or 'all', and 'oracle' "
+        "(the non-causal semi-active optimum on each road; not in 'all'); passive is "
+        "always included",
     )
     p.add_argument(
         "--oracle-warm-start",

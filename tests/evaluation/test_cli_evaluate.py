@@ -132,3 +132,20 @@ def test_tune_errors(tmp_path: Path, capsys, argv: list[str], message: str) -> N
     assert main(["tune", *argv, "--out", str(out)]) == 2
     assert message in _err_line(capsys)
     assert not out.exists()
+
+
+def test_help_lists_every_agent_of_the_registry(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The --agents help is the registry's list, read when the parser is built."""
+    from agents.registry import AGENTS
+
+    monkeypatch.setitem(AGENTS, "a_new_law", AGENTS["skyhook"])
+    with pytest.raises(SystemExit) as info:
+        main(["evaluate", "--help"])
+    assert info.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    listed = text[text.index("comma-separated laws of the registry (") :].split(")", 1)[0]
+    names = [n.strip() for n in listed.split("(", 1)[1].split(",")]
+    assert names == list(AGENTS)
+    assert "a_new_law" in names and "preview_lqr_kf" in names
