@@ -109,6 +109,29 @@ def read_crg_road(
     if not p.exists():
         raise FileNotFoundError(f"no such road file: {str(p)!r}")
     crg = _pyopencrg()
+    with warnings.catch_warnings(record=True) as caught, np.errstate(all="ignore"):
+        # PyOpenCRG's own warnings (and numpy's on a corrupted file's inf or NaN
+        # values, silenced here) would print lines of its source before the one-line
+        # error the checks below raise; on success they are re-issued, one line each.
+        warnings.simplefilter("always")
+        z, step, periodic, x0, notes = _surface(crg, p, wheelbase, track, step_req, offset)
+    notes += [f"{p}: PyOpenCRG: {' '.join(str(w.message).split())}" for w in caught]
+    for note in notes:
+        warnings.warn(note, stacklevel=3)
+    return FourWheelRoad(
+        z["left"], z["right"], step, wheelbase=wheelbase, track=track, periodic=periodic, x0=x0
+    )
+
+
+def _surface(
+    crg: ModuleType, p: Path, wheelbase: float, track: float, step_req: float | None, offset: float
+) -> tuple[dict[str, np.ndarray], float, bool, float, list[str]]:
+    """The left and right tracks of the file ``p`` (see :func:`read_crg_road`):
+    (heights by side, dx, periodic, u_start, the check's warnings to issue).
+
+    Raises:
+        ValueError: a one-line message naming the file and the fault.
+    """
     try:
         raw = crg.read(p, check=False)
     except (ValueError, IndexError, KeyError, TypeError, OSError) as exc:
@@ -118,13 +141,19 @@ def read_crg_road(
     bad = list(report.errors) + [w for w in report.warnings if w.startswith("(reading)")]
     if bad:
         raise ValueError(f"{p}: not a valid OpenCRG file: {'; '.join(bad)}")
-    if report.warnings:
-        warnings.warn(f"{p}: OpenCRG check: {'; '.join(report.warnings)}", stacklevel=3)
+    notes = [f"{p}: OpenCRG check: {'; '.join(report.warnings)}"] if report.warnings else []
     try:
         road = raw.apply_mods()
     except ValueError as exc:
         raise ValueError(f"{p}: bad OpenCRG modifiers ({_one_line(exc, p)})") from exc
 
+    grid = np.asarray(road.z, dtype=np.float64)
+    if np.isinf(grid).any():
+        rows = np.flatnonzero(np.isinf(grid).any(axis=1))
+        raise ValueError(
+            f"{p}: not a valid OpenCRG file: {rows.size} cross section(s) hold an infinite "
+            f"height (first at u = {road.u_start + rows[0] * road.u_inc:.3f} m; corrupted?)"
+        )
     length = road.u_end - road.u_start
     if not length > wheelbase:
         raise ValueError(
@@ -157,15 +186,7 @@ def read_crg_road(
                 "(NaN values the file's modifiers leave unfilled)"
             )
         z[side] = zs[:-1] if periodic else zs
-    return FourWheelRoad(
-        z["left"],
-        z["right"],
-        step,
-        wheelbase=wheelbase,
-        track=track,
-        periodic=periodic,
-        x0=float(road.u_start),
-    )
+    return z, step, periodic, float(road.u_start), notes
 
 
 def target_comments(road: FourWheelRoad, rows: int = N_TARGET_ROWS) -> list[str]:

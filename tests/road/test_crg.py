@@ -369,3 +369,51 @@ def test_missing_pyopencrg_names_the_extra(
     with pytest.raises(ImportError, match="PyOpenCRG"):
         save_crg(tmp_path / "s.crg", generated)
     assert not (tmp_path / "s.crg").exists()
+
+
+def _with_value(src: Path, dst: Path, text: bytes) -> Path:
+    """A copy of the text file ``src`` with its first data value replaced by ``text``."""
+    data = src.read_bytes()
+    start = data.index(b"\n", data.index(b"$$$$$$$$$$")) + 1
+    width = data.index(b" ", start + 1) - start  # LRFI: 10 characters a value
+    dst.write_bytes(data[:start] + text.rjust(width) + data[start + width :])
+    return dst
+
+
+def test_a_corrupted_value_is_one_line_without_library_warnings(
+    tmp_path: Path, generated: FourWheelRoad
+) -> None:
+    """An infinite height (on which PyOpenCRG's evaluation warns, RuntimeWarning with
+    lines of its source) is a one-line error, and nothing else is issued."""
+    bad = _with_value(
+        save_crg(tmp_path / "ok.crg", generated, fmt="LRFI"), tmp_path / "inf.crg", b"-inf"
+    )
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        with pytest.raises(ValueError) as info:
+            load_four_wheel_road(bad)
+    assert [str(w.message) for w in record] == []
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith(str(bad))
+    assert "1 cross section(s) hold an infinite height (first at u = 0.000 m" in msg
+
+
+def test_library_warnings_of_a_good_file_are_one_line_each(
+    tmp_path: Path, generated: FourWheelRoad, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = save_crg(tmp_path / "r.crg", generated)
+    apply_mods = pyopencrg.CrgRoad.apply_mods
+
+    def noisy(self):  # a library warning over two lines, and a numpy one
+        warnings.warn("reference point lies on a NaN area:\n  the elevation is used", stacklevel=2)
+        np.array([1e308]) * 10.0
+        return apply_mods(self)
+
+    monkeypatch.setattr(pyopencrg.CrgRoad, "apply_mods", noisy)
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        road = load_four_wheel_road(path)
+    assert road.n_samples == generated.n_samples
+    assert [str(w.message) for w in record] == [
+        f"{path}: PyOpenCRG: reference point lies on a NaN area: the elevation is used"
+    ]
