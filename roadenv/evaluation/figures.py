@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
 
-from roadenv.evaluation.results import EvaluationResult
+from roadenv.evaluation.results import ConditionResult, EvaluationResult
 
 #: Metrics of the bar chart: name -> axis label.
 BAR_METRICS: dict[str, str] = {
@@ -35,11 +35,11 @@ def plot_metrics_vs_passive(
 ) -> Figure:
     """Grouped bars: change of each metric against passive [%], one panel per condition.
 
-    Error bars are the 95 % confidence interval of the agent's mean divided by the
-    passive mean (a seed group: the bootstrap interval over its runs and the roads,
-    :meth:`~roadenv.evaluation.results.ConditionResult.mean_ci95`). ``mean_reward`` is
-    shown as the change of the cost (minus the reward), so that lower is better for
-    every bar.
+    Error bars are the paired 95 % interval of the change against passive on the same
+    roads, as the tables test it (a seed group: the bootstrap interval over its runs and
+    the roads; :meth:`~roadenv.evaluation.results.ConditionResult.change_ci95`).
+    ``mean_reward`` is shown as the change of the cost (minus the reward), so that lower
+    is better for every bar.
     """
     names = list(metrics) if metrics is not None else list(BAR_METRICS)
     agents = [a for a in result.agents if a != result.reference]
@@ -63,9 +63,8 @@ def plot_metrics_vs_passive(
                     hi.append(0.0)
                     continue
                 v = sign * st.vs_passive_pct
-                ci_lo, ci_hi = cond.mean_ci95(agent, m)
-                below = 100.0 * (st.mean - ci_lo) / abs(r)
-                above = 100.0 * (ci_hi - st.mean) / abs(r)
+                ci_lo, ci_hi = _change_interval(cond, agent, m, result.reference)
+                below, above = st.vs_passive_pct - ci_lo, ci_hi - st.vs_passive_pct
                 if sign < 0.0:
                     below, above = above, below
                 vals.append(v)
@@ -93,6 +92,15 @@ def plot_metrics_vs_passive(
     axes[0].legend(fontsize=7, ncol=min(5, max(1, len(agents))), loc="best")
     fig.tight_layout()
     return fig
+
+
+def _change_interval(
+    cond: ConditionResult, agent: str, metric: str, reference: str
+) -> tuple[float, float]:
+    """The paired 95 % interval [%] of ``agent``'s change of ``metric`` against the
+    reference (:meth:`ConditionResult.change_ci95`); NaN for the reference itself."""
+    ci = cond.change_ci95(agent, metric, reference)
+    return (np.nan, np.nan) if ci is None else ci
 
 
 def plot_psd(result: EvaluationResult) -> Figure:
@@ -168,9 +176,11 @@ def plot_comfort_vs_tyre(result: EvaluationResult, space: str = "relative") -> F
 
     ``space="relative"``: x the RMS dynamic tyre load (mean of the four corners,
     relative to the static load) against passive [%], y the Wk-weighted RMS body
-    acceleration against passive [%]; error bars are the 95 % confidence intervals of
-    the means, relative to the passive mean (a seed group's: the bootstrap interval
-    over its runs and the roads).
+    acceleration against passive [%]; error bars are the paired 95 % intervals of the
+    changes against passive on the same roads, as the tables test them (a seed group:
+    the bootstrap interval over its runs and the roads;
+    :meth:`~roadenv.evaluation.results.ConditionResult.change_ci95`); passive, at the
+    origin by definition, has none.
 
     ``space="objectives"``: MORoadRide-v0's tyre-load (x) and comfort (y) objectives,
     the reward's terms before their weights, per step (``objective_*`` metrics), with
@@ -187,23 +197,22 @@ def plot_comfort_vs_tyre(result: EvaluationResult, space: str = "relative") -> F
     axes = fig.subplots(n_cond, 1, squeeze=False)[:, 0]
     cmap = matplotlib.colormaps["tab10"]
     for ax, cond in zip(axes, result.conditions, strict=True):
-        ref = cond.stats[result.reference]
         placed: list[tuple[float, float]] = []
         names: list[str] = []
         for k, agent in enumerate(result.agents):
             sx, sy = cond.stats[agent][xm], cond.stats[agent][ym]
+            is_ref = agent == result.reference
             if relative:
                 x, y = sx.vs_passive_pct, sy.vs_passive_pct
-                scale_x, scale_y = 100.0 / ref[xm].mean, 100.0 / ref[ym].mean
+                cx = _change_interval(cond, agent, xm, result.reference)
+                cy = _change_interval(cond, agent, ym, result.reference)
             else:
                 x, y = sx.mean, sy.mean
-                scale_x = scale_y = 1.0
+                cx, cy = cond.mean_ci95(agent, xm), cond.mean_ci95(agent, ym)
             if not (np.isfinite(x) and np.isfinite(y)):
                 continue
-            cx, cy = cond.mean_ci95(agent, xm), cond.mean_ci95(agent, ym)
-            ex = [[scale_x * (sx.mean - cx[0])], [scale_x * (cx[1] - sx.mean)]]
-            ey = [[scale_y * (sy.mean - cy[0])], [scale_y * (cy[1] - sy.mean)]]
-            is_ref = agent == result.reference
+            ex = None if relative and is_ref else [[x - cx[0]], [cx[1] - x]]
+            ey = None if relative and is_ref else [[y - cy[0]], [cy[1] - y]]
             color = "k" if is_ref else cmap(k % 10)
             marker = _MARKERS[(k // 10) % len(_MARKERS)] if not is_ref else "o"
             ax.errorbar(

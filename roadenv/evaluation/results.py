@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from roadenv.evaluation.stats import MetricStats, gap_closed
+from roadenv.evaluation.stats import MetricStats, gap_closed, paired_change_ci95
 from roadenv.road.io import ROAD_EXTENSIONS
 
 if TYPE_CHECKING:
@@ -105,6 +105,38 @@ class ConditionResult:
             agg = self.seed_stats[agent].get(metric)
             return (math.nan, math.nan) if agg is None else agg.ci95_mean
         return self.stats[agent][metric].ci95
+
+    def change_ci95(self, agent: str, metric: str, reference: str) -> tuple[float, float] | None:
+        """The 95 % interval of ``agent``'s % change of ``metric`` against ``reference``
+        on the same roads (paired, as the tables' p-values), None for the reference itself.
+
+        A single agent: the t interval of the per-road differences
+        (:func:`~roadenv.evaluation.stats.paired_change_ci95`); a seed group: the
+        bootstrap over its runs and the roads with the reference resampled on the same
+        roads (:func:`~roadenv.evaluation.aggregate.aggregate_seeds`, with the settings
+        of its ``seed_stats``). NaN when it cannot be computed.
+        """
+        if agent == reference:
+            return None
+        ref = self.per_episode[reference][metric]
+        if agent not in self.seed_runs:
+            return paired_change_ci95(self.per_episode[agent][metric], ref)
+        agg = self.seed_stats.get(agent, {}).get(metric)
+        values = np.stack([per[metric] for per in self.seed_runs[agent].values()])
+        if agg is None or not np.all(np.isfinite(ref)) or np.mean(ref) == 0.0:
+            return (math.nan, math.nan)
+        from roadenv.evaluation.aggregate import aggregate_seeds
+
+        change = aggregate_seeds(
+            values,
+            ref,
+            n_resamples=agg.n_resamples,
+            confidence=agg.confidence,
+            road_resampling=agg.road_resampling,
+            fractional=agg.fractional,
+            seed=agg.seed,
+        )
+        return change.ci95_mean
 
     def gap_closed(self, agent: str, oracle: str | None, reference: str) -> float | None:
         """The share of the gap from ``reference`` to ``oracle`` that ``agent`` closes.

@@ -69,6 +69,23 @@ def paired_p_value(x: np.ndarray, ref: np.ndarray) -> float:
         return float(sps.ttest_rel(x, ref).pvalue)
 
 
+def paired_change_ci95(x: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
+    """The 95 % t interval of the % change of ``x``'s mean against ``ref``'s on the same
+    roads (paired, as :func:`paired_p_value` tests it): ``100 (mean(d) +- t s_d / sqrt(n))
+    / |mean(ref)|`` with d = x - ref per road. Its centre is ``MetricStats.vs_passive_pct``;
+    NaN for fewer than 2 roads or a reference mean of 0."""
+    x = np.asarray(x, dtype=np.float64)
+    r = np.asarray(ref, dtype=np.float64)
+    if x.shape != r.shape:
+        raise ValueError(f"x and ref must be paired (the same shape), got {x.shape} and {r.shape}")
+    m_ref = float(np.mean(r)) if r.size else 0.0
+    if x.size < 2 or m_ref == 0.0:
+        return (math.nan, math.nan)
+    _, (lo, hi) = mean_ci95(x - r)
+    scale = 100.0 / abs(m_ref)
+    return (scale * lo, scale * hi)
+
+
 def summarize(x: np.ndarray, ref: np.ndarray | None) -> MetricStats:
     """MetricStats of per-episode values ``x`` against the reference's (None: x is the reference)."""
     m, ci = mean_ci95(x)

@@ -301,3 +301,35 @@ def test_one_set_of_ride_metric_names() -> None:
     response = simulate(sine_profile(1.5, (1, 1, 1, 1), duration=2.0, fs=500.0), 2300.0)
     keys = set(ride_metrics(response)) - {"duration", "fs", "skip", "corners"}
     assert keys <= set(RIDE_METRICS), keys - set(RIDE_METRICS)
+
+
+def _error_bar_ends(container) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(x interval, y interval) drawn by one ``errorbar`` call."""
+    xs, ys = container.lines[2]  # the x then the y bar segments
+    (x0, _), (x1, _) = xs.get_segments()[0]
+    (_, y0), (_, y1) = ys.get_segments()[0]
+    return (x0, x1), (y0, y1)
+
+
+def test_tradeoff_intervals_are_paired_and_passive_has_none(result_two_conditions) -> None:
+    """The error bars are the t intervals of the per-road changes against passive (what
+    the tables' paired t-tests see), not the unpaired intervals of the means."""
+    from scipy import stats as sps
+
+    from roadenv.evaluation.figures import plot_comfort_vs_tyre
+
+    res = result_two_conditions
+    fig = plot_comfort_vs_tyre(res)
+    for ax, cond in zip(fig.axes, res.conditions, strict=True):
+        bars = {c.get_label(): c for c in ax.containers}
+        assert not bars["passive"].has_xerr and not bars["passive"].has_yerr
+        ref = cond.per_episode["passive"]
+        for agent in res.agents[1:]:
+            got = _error_bar_ends(bars[agent])
+            for axis, metric in enumerate(("tire_load_rel_rms", "body_acc_weighted_rms")):
+                d = cond.per_episode[agent][metric] - ref[metric]
+                t = sps.t.ppf(0.975, d.size - 1) * d.std(ddof=1) / np.sqrt(d.size)
+                want = 100.0 * (d.mean() + np.array([-t, t])) / abs(ref[metric].mean())
+                np.testing.assert_allclose(got[axis], want, rtol=1e-9)
+                unpaired = np.asarray(cond.stats[agent][metric].ci95)
+                assert not np.allclose(want, 100.0 * (unpaired / abs(ref[metric].mean()) - 1))

@@ -353,3 +353,20 @@ def test_the_paired_comparison_sees_a_gain_the_road_spread_hides() -> None:
     assert rec["ci95_pct"][0] > 0 and len(rec["per_seed_pct"]) == 5
     md = to_markdown(res)
     assert "| passive | +1.00 [" in md and "| yes |" in md
+
+
+def test_a_seed_groups_change_interval_is_paired_on_the_roads() -> None:
+    """The figures' interval of a group's change against passive: the bootstrap of the
+    per-run changes with passive drawn on the same roads, centred on the table's change."""
+    res = _synthetic_result()
+    c = res.conditions[0]
+    assert c.change_ci95("passive", "body_acc_weighted_rms", "passive") is None
+    runs = np.stack([per["body_acc_weighted_rms"] for per in c.seed_runs["ppo"].values()])
+    ref = c.per_episode["passive"]["body_acc_weighted_rms"]
+    agg = c.seed_stats["ppo"]["body_acc_weighted_rms"]
+    want = aggregate_seeds(
+        runs, ref, n_resamples=agg.n_resamples, road_resampling=SEED_ROAD_RESAMPLING
+    )
+    lo, hi = c.change_ci95("ppo", "body_acc_weighted_rms", "passive")
+    assert (lo, hi) == want.ci95_mean
+    assert lo < c.stats["ppo"]["body_acc_weighted_rms"].vs_passive_pct < hi
