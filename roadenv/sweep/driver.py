@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import logging
 import os
 import sys
 from collections.abc import Mapping
@@ -344,17 +345,10 @@ def run_sweep(
 
     started = False
     if not ray.is_initialized():
-        import logging
-
-        kwargs: dict[str, Any] = {
-            "include_dashboard": False,
-            "log_to_driver": False,
-            "logging_level": logging.WARNING,
-        }
         if address is None:
-            # "local": a new instance even if a cluster runs on this machine.
-            kwargs["num_cpus"] = num_cpus or os.cpu_count() or 1
-        ray.init(address=address or "local", **kwargs)
+            init_local_ray(num_cpus or os.cpu_count() or 1)
+        else:
+            ray.init(address=address, **_RAY_INIT)
         started = True
     try:
         return _fit(ray, spec, out_dir, resume and restorable, max_concurrent, progress, stream)
@@ -362,6 +356,60 @@ def run_sweep(
         _ACTIVE.clear()
         if started:
             ray.shutdown()
+
+
+#: ``ray.init`` options of the driver: no dashboard, no worker logs, Ray's warnings only.
+_RAY_INIT: dict[str, Any] = {
+    "include_dashboard": False,
+    "log_to_driver": False,
+    "logging_level": logging.WARNING,
+}
+#: Ray's switch of multi-node clusters. Off (its default on Windows and macOS), Ray takes
+#: 127.0.0.1 as the node's address and its servers listen there only; on (the default on
+#: Linux), a local instance takes the machine's outward address and listens on every
+#: interface.
+RAY_CLUSTER_SWITCH = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+#: Node addresses only this machine reaches.
+LOOPBACK = ("127.0.0.1", "::1")
+
+
+def init_local_ray(num_cpus: int) -> str:
+    """Start a local Ray instance of ``num_cpus`` CPUs that only this machine can reach.
+
+    Ray's cluster switch (:data:`RAY_CLUSTER_SWITCH`) is off while ``ray.init`` starts
+    the instance: in the environment the processes it starts inherit (the GCS, the
+    raylet and, through it, the workers) and in Ray's constant that this process reads
+    when it picks the node's address. Afterwards both are as they were, and Ray keeps
+    the address it took. Returns the GCS address (``127.0.0.1:PORT``); warns if Ray
+    took another one (a Ray whose switch works otherwise).
+    """
+    import warnings
+
+    import ray
+    from ray._private import ray_constants
+
+    saved_env = os.environ.get(RAY_CLUSTER_SWITCH)
+    saved = getattr(ray_constants, "ENABLE_RAY_CLUSTER", None)
+    os.environ[RAY_CLUSTER_SWITCH] = "0"
+    ray_constants.ENABLE_RAY_CLUSTER = False
+    try:
+        # "local": a new instance even if a cluster runs on this machine.
+        ray.init(address="local", num_cpus=num_cpus, **_RAY_INIT)
+    finally:
+        if saved_env is None:
+            os.environ.pop(RAY_CLUSTER_SWITCH, None)
+        else:
+            os.environ[RAY_CLUSTER_SWITCH] = saved_env
+        if saved is not None:
+            ray_constants.ENABLE_RAY_CLUSTER = saved
+    address = str(ray.get_runtime_context().gcs_address)
+    if address.rpartition(":")[0].strip("[]") not in LOOPBACK:
+        warnings.warn(
+            f"the local Ray instance took the address {address}, not 127.0.0.1: other "
+            "machines may reach it (see docs/sweep.md, 'Keeping the cluster private')",
+            stacklevel=2,
+        )
+    return address
 
 
 def _fit(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import logging
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -38,9 +37,9 @@ def write_spec(
 def local_ray() -> Iterator[None]:
     """One local Ray instance with 2 CPUs for every test of a module (starting one costs ~6 s)."""
     ray = pytest.importorskip("ray")
-    ray.init(
-        num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING
-    )
+    from roadenv.sweep.driver import init_local_ray
+
+    init_local_ray(num_cpus=2)  # as run_sweep starts one: on 127.0.0.1 only
     try:
         yield
     finally:

@@ -142,3 +142,41 @@ def test_optuna_runs_each_configuration_once_per_seed(tmp_path: Path) -> None:
         cfg = json.loads((Path(r["run_dir"]) / "config.json").read_text())
         assert cfg["hyperparameters"]["learning_rate"] == r["learning_rate"]
         assert Path(r["run_dir"]).name == f"{r['trial']}" and r["trial"].endswith(f"-s{r['seed']}")
+
+
+#: A listening socket's local address in /proc/net/tcp and tcp6: 127.0.0.1, ::ffff:127.0.0.1, ::1.
+_LOOPBACK_HEX = {"0100007F", "0000000000000000FFFF00000100007F", "00000000000000000000000001000000"}
+
+
+def _listeners() -> dict[int, set[str]]:
+    """Port -> the local addresses (hex, as the kernel lists them) listening on it."""
+    out: dict[int, set[str]] = {}
+    for name in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(name).read_text().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            if state == "0A":  # LISTEN
+                host, port = local.split(":")
+                out.setdefault(int(port, 16), set()).add(host)
+    return out
+
+
+def test_the_local_instance_listens_on_127_0_0_1_only() -> None:
+    """run_sweep's local Ray (init_local_ray, as the fixture starts it): its GCS, raylet and
+    object manager listen on the loopback interface only; Ray's switch is restored."""
+    import os
+
+    import ray
+    from ray._private import ray_constants
+
+    from roadenv.sweep.driver import RAY_CLUSTER_SWITCH
+
+    host, _, port = ray.get_runtime_context().gcs_address.rpartition(":")
+    assert host == "127.0.0.1"
+    assert RAY_CLUSTER_SWITCH not in os.environ and ray_constants.ENABLE_RAY_CLUSTER
+    if not Path("/proc/net/tcp").is_file():
+        pytest.skip("no /proc/net/tcp on this system")
+    node = next(n for n in ray.nodes() if n["Alive"])
+    assert node["NodeManagerAddress"] == "127.0.0.1"
+    listening = _listeners()
+    for p in (int(port), node["NodeManagerPort"], node["ObjectManagerPort"]):
+        assert listening[p] and listening[p] <= _LOOPBACK_HEX, (p, listening[p])
