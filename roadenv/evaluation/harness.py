@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from agents import make_agent
+from roadenv._progress import progress_bar
 from roadenv._validation import check_positive_int
 from roadenv.envs.config import RideConfig, make_config
 from roadenv.envs.core import measured_road
@@ -417,11 +418,9 @@ def evaluate(
                 else:
                     bound[cls, v, name, run] = bind_agent(label, policy, cfg)
 
-    from tqdm.auto import tqdm
-
     results: list[ConditionResult] = []
     n_drives = sum(len(d) for d in drivers.values())
-    bar = tqdm(total=len(conds) * n_drives, disable=not progress, unit="agent", desc="evaluate")
+    bar = progress_bar(len(conds) * n_drives, "evaluate", "agents", enabled=progress)
     try:
         for cls, v in conds:
             cres = ConditionResult(road_class=cls, speed_kmh=v)

@@ -33,6 +33,7 @@ import numpy as np
 
 from agents import check_agent_name, default_env_options, make_agent
 from roadenv._io import atomic_path
+from roadenv._progress import progress_bar
 from roadenv._validation import check_positive_int
 from roadenv.envs.adjoint import EpisodeGradient
 from roadenv.envs.config import RideConfig, make_config
@@ -286,20 +287,22 @@ class Oracle:
         progress: bool = True,
         desc: str = ORACLE,
     ) -> list[OracleResult]:
-        """The oracle on each road ``seeds`` of ``config``, with a tqdm bar over the roads."""
-        from tqdm.auto import tqdm
-
+        """The oracle on each road ``seeds`` of ``config``, with its progress over the
+        roads (:func:`roadenv._progress.progress_bar`)."""
         seeds = list(seeds)
         out: list[OracleResult] = []
-        bar = tqdm(seeds, disable=not progress, unit="road", desc=desc, leave=False)
-        for s in bar:
-            res = solve_oracle(config, int(s), self.warm_start, self.maxiter)
-            out.append(res)
-            bar.set_postfix_str(
-                f"reward/step {res.mean_reward:.3f} (warm start {res.warm_start_mean_reward:.3f}), "
-                f"{res.seconds:.1f} s"
-            )
-        bar.close()
+        bar = progress_bar(len(seeds), desc, "roads", enabled=progress, leave=False)
+        try:
+            for s in seeds:
+                res = solve_oracle(config, int(s), self.warm_start, self.maxiter)
+                out.append(res)
+                bar.set_postfix_str(
+                    f"reward/step {res.mean_reward:.3f} (warm start "
+                    f"{res.warm_start_mean_reward:.3f}), {res.seconds:.1f} s"
+                )
+                bar.update(1)
+        finally:
+            bar.close()
         return out
 
     def __repr__(self) -> str:

@@ -10,6 +10,8 @@
   for the learning curve and appends them to ``episodes.csv``.
 - :class:`Validation` runs the deterministic policy on fixed validation roads every
   ``freq`` env steps and keeps the best model as a run directory ``best/``.
+- :class:`TrainingProgress` shows the session's progress over the steps SB3 will
+  train (the budget rounded up to whole rollouts; :func:`roadenv._progress.progress_bar`).
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from roadenv._progress import ProgressBar, progress_bar
+
 EPISODES_CSV = "episodes.csv"
 VALIDATION_CSV = "validation.csv"
 EPISODE_FIELDS = ("timesteps", "episode_reward", "episode_length", "reward_per_step", "wall_s")
@@ -40,6 +44,31 @@ VALIDATION_FIELDS = (
     "tyre_pct",
     "wall_s",
 )
+
+
+class TrainingProgress(BaseCallback):
+    """The progress of one ``learn()`` over ``total`` steps: a bar on a terminal, plain
+    lines in a log (:func:`roadenv._progress.progress_bar`), counting the steps SB3
+    counts (``n_envs`` per env step; decisions under an action repeat)."""
+
+    def __init__(self, total: int, desc: str = "training") -> None:
+        super().__init__()
+        self.total = int(total)
+        self.desc = desc
+        self.bar: ProgressBar | None = None
+
+    def _on_training_start(self) -> None:
+        self.bar = progress_bar(self.total, self.desc, "steps")
+
+    def _on_step(self) -> bool:
+        if self.bar is not None:
+            self.bar.update(self.training_env.num_envs)
+        return True
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
 
 
 class SignalStop(BaseCallback):

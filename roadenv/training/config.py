@@ -271,7 +271,8 @@ class RunOptions:
         baselines: classical laws in the final evaluation; ``"auto"`` = the best
             classical law by mean reward on the test roads.
         tensorboard: also log to TensorBoard under ``RUN_DIR/tensorboard``.
-        progress_bar: SB3's tqdm/rich progress bar.
+        progress_bar: the training's progress (a bar on a terminal, plain lines in a
+            log: :class:`~roadenv.training.callbacks.TrainingProgress`).
         verbose: SB3 verbosity (0 or 1).
     """
 

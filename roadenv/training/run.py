@@ -46,6 +46,7 @@ from roadenv.training.callbacks import (
     EpisodeLog,
     PeriodicCheckpoint,
     SignalStop,
+    TrainingProgress,
     Validation,
     truncate_csv,
 )
@@ -399,6 +400,29 @@ VALIDATION_METRICS = (
 )
 
 
+def whole_rollouts(model: Any, steps: int) -> tuple[int, str]:
+    """The steps SB3 trains when asked for ``steps`` more, and what it trains them in.
+
+    SB3 stops only between rollouts: PPO collects ``n_steps`` steps of each of its
+    ``n_envs`` envs before each update, an off-policy algorithm ``train_freq`` steps of
+    each env, so it trains ``steps`` rounded up to a whole number of those. Returns
+    (the rounded steps, the rollout in words, e.g. ``16,384 steps (512 x 32 envs)``).
+    """
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+    from stable_baselines3.common.type_aliases import TrainFrequencyUnit
+
+    n_envs = int(model.n_envs)
+    if isinstance(model, OnPolicyAlgorithm):
+        per_env, what = int(model.n_steps), "rollouts"
+    elif model.train_freq.unit == TrainFrequencyUnit.STEP:
+        per_env, what = int(model.train_freq.frequency), "collections"
+    else:  # train_freq in episodes: no fixed size (presets do not use it)
+        return int(steps), "episodes"
+    chunk = per_env * n_envs
+    rounded = -(-int(steps) // chunk) * chunk
+    return rounded, f"whole {what} of {chunk:,} steps ({per_env:,} x {n_envs} envs)"
+
+
 def env_steps_per_step(run_dir: str | Path) -> int:
     """Env steps per step SB3 counts in ``run_dir`` (``validation.csv``,
     ``training.json``): its ``action_repeat`` from ``config.json``, 1 without one."""
@@ -627,12 +651,21 @@ def train(
             on_result=on_validation,
         )
         callbacks.append(validation)
+    trained, rollout = whole_rollouts(model, remaining)
+    if trained != remaining:
+        print(
+            f"{remaining:,} steps rounded up to {trained:,}: {config.algo.upper()} trains in "
+            f"{rollout}",
+            file=out,
+        )
     print(
-        f"training {config.algo.upper()} ({config.preset.name}) for {remaining:,} steps on "
+        f"training {config.algo.upper()} ({config.preset.name}) for {trained:,} steps on "
         f"{config.n_envs} envs, seed {config.seed} -> {run}",
         file=out,
     )
     out.flush()
+    if options.progress_bar:
+        callbacks.append(TrainingProgress(trained))
     if tb is None:
         # SB3 makes an SB3-<date> folder in the system's temp directory when it has no
         # logger folder: give it the run directory (nothing is written there but stdout).
@@ -644,7 +677,6 @@ def train(
             total_timesteps=remaining,
             callback=CallbackList(callbacks),
             reset_num_timesteps=not resume,
-            progress_bar=options.progress_bar,
             tb_log_name=config.algo,
         )
     session_seconds = time.perf_counter() - session_t0

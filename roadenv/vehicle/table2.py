@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import stats
 
+from roadenv._progress import progress_iter
 from roadenv._validation import (
     check_choice,
     check_nonnegative,
@@ -350,7 +351,8 @@ def run_table2(
         config: the experiment (default :class:`Table2Config`).
         params: the car (default Table 1 with the nominal passive damping); the dampers
             are passive at ``params.passive_damping``, tyre linear, no options.
-        progress: True for a tqdm bar over the seeds (stderr).
+        progress: True to show the progress over the seeds on stderr
+            (:func:`roadenv._progress.progress_bar`).
     """
     cfg = config if config is not None else Table2Config()
     p = params if params is not None else VehicleParams()
@@ -358,9 +360,7 @@ def run_table2(
     seeds = tuple(range(cfg.first_seed, cfg.first_seed + cfg.seeds))
     iterator: Any = seeds
     if progress is True:
-        from tqdm import tqdm
-
-        iterator = tqdm(seeds, desc="Table 2 seeds", unit="seed")
+        iterator = progress_iter(seeds, "Table 2 seeds", "seeds")
     values = np.empty((2, len(seeds), len(ROWS)))
     theory: list[NDArray[np.float64]] = []
     for i, seed in enumerate(iterator):

@@ -333,3 +333,11 @@ def test_tradeoff_intervals_are_paired_and_passive_has_none(result_two_condition
                 np.testing.assert_allclose(got[axis], want, rtol=1e-9)
                 unpaired = np.asarray(cond.stats[agent][metric].ci95)
                 assert not np.allclose(want, 100.0 * (unpaired / abs(ref[metric].mean()) - 1))
+
+
+def test_the_evaluations_progress_is_plain_lines_in_a_log(capsys) -> None:
+    """stderr is not a terminal here: the progress is lines, flushed as the job runs."""
+    evaluate({}, episodes=2, env_options={"episode_seconds": 0.2}, progress=True, psd=False)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines and lines[-1].startswith("evaluate: 1/1 agents (100 %)")
+    assert lines[-1].endswith("; C 70 km/h: passive")

@@ -506,3 +506,44 @@ def test_a_preset_that_keeps_its_best_checkpoint_validates_and_evaluates_it(
     # A preset whose model is the final one keeps the run's own model.zip.
     final = dataclasses.replace(preset, model_checkpoint="final")
     assert policy_dir(run, dataclasses.replace(config, preset=final)) == run
+
+
+@pytest.mark.parametrize(
+    ("algo", "steps", "trained", "rollout"),
+    [
+        ("ppo", 1500, 2048, "whole rollouts of 1,024 steps (256 x 4 envs)"),
+        ("sac", 1001, 1004, "whole collections of 4 steps (1 x 4 envs)"),
+    ],
+)
+def test_a_budget_rounded_up_to_whole_rollouts_is_said_and_is_the_bars_total(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    algo: str,
+    steps: int,
+    trained: int,
+    rollout: str,
+) -> None:
+    """SB3 trains whole rollouts: the run says so in one line, and its progress (plain
+    lines: stderr is not a terminal here) counts to the steps it trains."""
+    import io
+
+    log = io.StringIO()
+    options = dataclasses.replace(QUIET, progress_bar=True)
+    res = train(tiny(algo, steps), options, tmp_path / "run", log=log)
+    assert res.num_timesteps == trained
+    said = [line for line in log.getvalue().splitlines() if "rounded up" in line]
+    assert said == [
+        f"{steps:,} steps rounded up to {trained:,}: {algo.upper()} trains in {rollout}"
+    ]
+    assert f"for {trained:,} steps on 4 envs" in log.getvalue()
+    lines = capsys.readouterr().err.splitlines()
+    progress = [line for line in lines if line.startswith("training: ")]
+    assert progress and progress[-1].startswith(f"training: {trained:,}/{trained:,} steps (100 %)")
+
+
+def test_a_whole_budget_is_not_said_to_be_rounded(tmp_path: Path) -> None:
+    import io
+
+    log = io.StringIO()
+    train(tiny("ppo", 1024), QUIET, tmp_path / "run", log=log)
+    assert "rounded up" not in log.getvalue()
