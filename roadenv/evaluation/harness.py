@@ -358,8 +358,9 @@ def evaluate(
             is solved on every road, its commands replayed; every agent then gets its
             ``gap_closed`` (:meth:`ConditionResult.gap_closed`). The oracle is solved
             once per condition, whatever seed groups there are.
-        progress: show a tqdm bar over the drives (agents and runs) x conditions (and
-            one over the oracle's roads).
+        progress: show the progress over the drives (agents and runs) x conditions (and
+            over the oracle's roads): a bar on a terminal, plain lines in a log
+            (:func:`roadenv._progress.progress_bar`).
         psd: keep the heave-acceleration PSD of each agent (for the figure; a seed
             group's is the mean over its runs).
         active_bound: the active limit per condition (:data:`ActiveBound`), stored as
