@@ -120,7 +120,24 @@ def _gradient(a, steps, rec, stage, p, opts, k, sos, cmd, grad):  # type: ignore
 
 
 @nb.njit(cache=True)
-def solve_window(plan, x0, c0, w0, step0, road, x_front, speed, params, opts, k, sos, scale, iterations, alpha, grad):  # type: ignore[no-untyped-def]  # noqa: E501
+def solve_window(
+    plan,
+    x0,
+    c0,
+    w0,
+    step0,
+    road,
+    x_front,
+    speed,
+    params,
+    opts,
+    k,
+    sos,
+    scale,
+    iterations,
+    alpha,
+    grad,
+):  # type: ignore[no-untyped-def]  # noqa: E501
     """Improve one window's plan in place; return (reward, warm-start reward, step, evaluations).
 
     plan (H, 4) commands in [-1, 1] (the warm start on entry, the best plan found on
@@ -546,7 +563,9 @@ class PreviewMPC(Controller):
             return np.full(read.shape[0], self._speed)
         return read[:, self._slot["speed"]].astype(np.float64)
 
-    def check_state(self, state: Any, batch: int, episode_start: Any) -> tuple[PlanState, np.ndarray]:
+    def check_state(
+        self, state: Any, batch: int, episode_start: Any
+    ) -> tuple[PlanState, np.ndarray]:
         if state is None:
             return self.horizon_solver.new_state(batch, self._memory), np.ones(batch, dtype=bool)
         if not isinstance(state, PlanState) or state.plan.shape[0] != batch:
@@ -642,7 +661,10 @@ class PreviewMPCKF(KalmanLaw):
     }
 
     def __init__(
-        self, env: LayoutSource, horizon: int = DEFAULT_HORIZON, iterations: int = DEFAULT_ITERATIONS
+        self,
+        env: LayoutSource,
+        horizon: int = DEFAULT_HORIZON,
+        iterations: int = DEFAULT_ITERATIONS,
     ) -> None:
         names, config = resolve_layout(env)
         cfg = config if config is not None else RideConfig()

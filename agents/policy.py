@@ -15,6 +15,10 @@ An RL Baselines3 Zoo run folder (``python -m rl_zoo3.train ... -f LOG``) is
 PPO, SAC and TQC (sb3-contrib) load. Give the run folder, its ``ENV/`` folder or any
 model zip in it (``best_model.zip``, a checkpoint).
 
+A plain SB3 ``model.save()`` zip with no ``config.json`` beside it loads with
+``config={"algo": ..., "env_kwargs": {...}}``, what that file would hold
+(``roadenv evaluate --model NAME=model.zip --model-algo ALGO --model-env KEY=VALUE``).
+
 Either way the env kwargs the run trained with give the observation layout; the
 policy is bound to it and refuses any other.
 """
@@ -34,11 +38,14 @@ from agents.residual import ResidualBase
 from roadenv.envs.config import make_config, merge_env_kwargs
 from roadenv.envs.observation import layout_options, observation_names
 from roadenv.rundir import (
+    CONFIG_JSON,
     MODEL_ZIP,
     VECNORMALIZE,
     RunDirError,
     action_repeat_of,
+    bare_model_zip,
     check_action_repeat,
+    check_run_document,
     find_zoo_run,
     frame_stack_of,
     normalises_observations,
@@ -317,31 +324,63 @@ def resolve_run(path: str | Path) -> tuple[Path, Path]:
     raise FileNotFoundError(f"model path {str(p)!r} does not exist")
 
 
-def _run_files(path: str | Path) -> tuple[Path, Path, Path, dict[str, Any]]:
+#: ``config=`` of a model zip with no config.json beside it: what a config.json holds.
+BARE_MODEL_CONFIG = '{"algo": "ppo", "env_kwargs": {"obs_mode": "full", ...}}'
+
+
+def _run_files(
+    path: str | Path, config: dict[str, Any] | None = None
+) -> tuple[Path, Path, Path, dict[str, Any]]:
     """(run directory, model zip, vecnormalize.pkl path, config document) of ``path``."""
     p = Path(path)
     zoo = find_zoo_run(p) if p.exists() else None
     if zoo is not None:
+        _no_config_for_a_run(p, config)
         return zoo.run_dir, zoo.model, zoo.vecnormalize, zoo.document()
     run_dir, model = resolve_run(p)
-    return run_dir, model, run_dir / VECNORMALIZE, read_run_config(run_dir)
+    if not bare_model_zip(model):
+        _no_config_for_a_run(p, config)
+        return run_dir, model, run_dir / VECNORMALIZE, read_run_config(run_dir)
+    if config is None:
+        raise RunDirError(
+            f"{model} is a model zip with no {CONFIG_JSON} beside it: give its algorithm and "
+            f"the RoadRide-v0 options it trained with, as config={BARE_MODEL_CONFIG}, or "
+            f"write them to {run_dir / CONFIG_JSON}"
+        )
+    return run_dir, model, run_dir / VECNORMALIZE, check_run_document(config, "config")
 
 
-def check_policy_path(path: str | Path) -> dict[str, Any]:
+def _no_config_for_a_run(path: Path, config: dict[str, Any] | None) -> None:
+    if config is not None:
+        raise ValueError(
+            f"{str(path)!r} is a run with its own config: config= is for a model zip with "
+            f"no {CONFIG_JSON} beside it"
+        )
+
+
+def check_policy_path(path: str | Path, config: dict[str, Any] | None = None) -> dict[str, Any]:
     """Fail early (FileNotFoundError / ValueError naming the path) without loading torch.
 
     Checks the model and config exist, the config is valid, its env options are
     RoadRide-v0's, the zip is readable and the normalisation statistics are there
     when the run trained on normalised observations. Returns the config document
-    (for an rl-zoo3 run, :meth:`roadenv.rundir.ZooRun.document`).
+    (for an rl-zoo3 run, :meth:`roadenv.rundir.ZooRun.document`). ``config``: the
+    document of a model zip with no config.json beside it (see :func:`load_policy`).
     """
-    return _checked_run_files(path)[3]
+    return _checked_run_files(path, config)[3]
 
 
-def _checked_run_files(path: str | Path) -> tuple[Path, Path, Path, dict[str, Any]]:
+def _checked_run_files(
+    path: str | Path, config: dict[str, Any] | None = None
+) -> tuple[Path, Path, Path, dict[str, Any]]:
     """:func:`_run_files` of ``path`` after the checks of :func:`check_policy_path`."""
-    run_dir, model, vn_path, cfg = _run_files(path)
-    where = run_dir / "config.json" if cfg.get("source") != "rl-zoo3" else vn_path.parent
+    run_dir, model, vn_path, cfg = _run_files(path, config)
+    if config is not None:
+        where: Any = "config"
+    elif cfg.get("source") != "rl-zoo3":
+        where = run_dir / "config.json"
+    else:
+        where = vn_path.parent
     try:
         make_config(**cfg["env_kwargs"])
     except (TypeError, ValueError) as exc:
@@ -357,20 +396,31 @@ def _checked_run_files(path: str | Path) -> tuple[Path, Path, Path, dict[str, An
     return run_dir, model, vn_path, cfg
 
 
-def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") -> SB3Policy:
+def load_policy(
+    path: str | Path,
+    name: str | None = None,
+    device: str = "cpu",
+    config: dict[str, Any] | None = None,
+) -> SB3Policy:
     """Load a trained policy from a run directory, an rl-zoo3 run folder, or a model zip.
 
     Args:
-        path: run directory (``train.py``) or rl-zoo3 run folder, or a model zip in one.
+        path: run directory (``train.py``) or rl-zoo3 run folder, or a model zip in one,
+            or a plain SB3 ``model.save()`` zip with ``config``.
         name: display name (default: the run directory's name).
         device: torch device for the policy (``cpu``).
+        config: for a model zip with no config.json beside it, what a config.json would
+            hold: ``{"algo": "ppo" | "sac" | "tqc" | "crossq", "env_kwargs": {...}}``,
+            the RoadRide-v0 options it trained with (its observation layout); a
+            ``vecnormalize.pkl`` beside the zip normalises its observations. Not for a
+            run with its own config.
 
     Raises:
         FileNotFoundError: no such path, no model or no config.
         ValueError: malformed config, corrupted model zip or vecnormalize.pkl, or
             a missing vecnormalize.pkl for a run that normalised its observations.
     """
-    run_dir, model_path, vn_path, cfg = _checked_run_files(path)
+    run_dir, model_path, vn_path, cfg = _checked_run_files(path, config)
     repeat = action_repeat_of(cfg)  # before any loading: a bad config is refused first
     cls = algo_class(cfg["algo"])
     try:

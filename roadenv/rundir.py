@@ -40,15 +40,36 @@ def read_run_config(run_dir: str | Path) -> dict[str, Any]:
         doc = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise RunDirError(f"{path} is not valid JSON: {exc}") from exc
+    return check_run_document(doc, str(path))
+
+
+def check_run_document(doc: Any, where: str) -> dict[str, Any]:
+    """``doc`` as a run's config document: a JSON object with a known ``algo`` (lower
+    case) and an ``env_kwargs`` object (``{}`` if absent); RunDirError naming ``where``
+    and the field otherwise. The checks of :func:`read_run_config`, for a document
+    given another way (a model zip's options on the command line)."""
     if not isinstance(doc, dict):
-        raise RunDirError(f"{path} must hold a JSON object")
+        raise RunDirError(f"{where} must hold a JSON object")
     algo = doc.get("algo")
     if not isinstance(algo, str) or algo.lower() not in ALGOS:
-        raise RunDirError(f"{path}: 'algo' must be one of {', '.join(ALGOS)}, got {algo!r}")
+        raise RunDirError(f"{where}: 'algo' must be one of {', '.join(ALGOS)}, got {algo!r}")
     env_kwargs = doc.get("env_kwargs", {})
     if not isinstance(env_kwargs, dict):
-        raise RunDirError(f"{path}: 'env_kwargs' must be an object of RoadRide-v0 options")
+        raise RunDirError(f"{where}: 'env_kwargs' must be an object of RoadRide-v0 options")
     return {**doc, "algo": algo.lower(), "env_kwargs": env_kwargs}
+
+
+def bare_model_zip(path: str | Path) -> bool:
+    """Whether ``path`` is a model zip with no ``config.json`` beside it (a plain SB3
+    ``model.save()`` file, which needs its algorithm and env options from elsewhere);
+    an rl-zoo3 run's zip is not bare."""
+    p = Path(path)
+    if not (p.is_file() and p.suffix.lower() == ".zip") or (p.parent / CONFIG_JSON).is_file():
+        return False
+    try:
+        return find_zoo_run(p) is None
+    except RunDirError:
+        return False  # a broken rl-zoo3 run: its own check names the fault
 
 
 def normalises_observations(doc: dict[str, Any]) -> bool:

@@ -10,6 +10,8 @@ Examples::
     roadenv evaluate --agents all --model models/ppo --road-file scan.crg --speed-kmh 50 \\
         --episodes 50 --out results/scan
     roadenv evaluate --agents passive,lqr --model ppo=models/ppo-seeds/* --out results/seeds
+    roadenv evaluate --agents passive --model mine=my_model.zip --model-algo sac \\
+        --model-env obs_mode=full --out results/mine
 
 Conditions: ``--conditions CLASS:KMH,...`` or repeated ``--road-class``/``--speed-kmh``
 (paired in order; a single value of one pairs with every value of the other); default
@@ -33,6 +35,11 @@ the group is named after the directory that holds them unless ``NAME=`` is given
 run drives the same roads; the tables show the interquartile mean over the runs with
 its 95 % bootstrap interval over runs and roads, and the runs one by one
 (:class:`roadenv.evaluation.harness.SeedGroup`). One run is a plain agent, as before.
+
+A plain SB3 ``model.save()`` zip with no ``config.json`` beside it needs what that
+file would hold: ``--model-algo`` (ppo, sac, tqc, crossq) and a ``--model-env
+KEY=VALUE`` for each RoadRide-v0 option it trained with (its observation layout); a
+``vecnormalize.pkl`` beside it normalises its observations.
 
 ``oracle`` among the agents adds the non-causal semi-active optimum on every road
 (:mod:`roadenv.evaluation.oracle`, warm-started from ``--oracle-warm-start``, tuned
@@ -60,6 +67,7 @@ from roadenv.evaluation.harness import (
 from roadenv.evaluation.oracle import DEFAULT_MAXITER, DEFAULT_WARM_START, ORACLE
 from roadenv.evaluation.results import is_road_file
 from roadenv.evaluation.seeds import check_evaluation_seeds
+from roadenv.rundir import ALGOS, CONFIG_JSON, bare_model_zip
 
 
 def active_bound_function() -> ActiveBound | None:
@@ -110,11 +118,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         nargs="+",
         default=[],
         metavar="[NAME=]PATH",
-        help="a trained SB3 policy: run directory or its model.zip (repeatable); named "
+        help="a trained SB3 policy: run directory or its model.zip (repeatable), or a "
+        "plain model.save() zip with --model-algo and --model-env; named "
         "after the run directory unless NAME= is given. Several paths, a glob (quoted or "
         "expanded by the shell) or a directory of seed*/ runs make one agent of the runs "
         "(a seed group: IQM and 95 %% bootstrap interval over the runs and roads), named "
         "after the directory that holds them",
+    )
+    p.add_argument(
+        "--model-algo",
+        choices=ALGOS,
+        default=None,
+        help="the algorithm of a --model that is a plain SB3 model.save() zip, with no "
+        "config.json beside it",
+    )
+    p.add_argument(
+        "--model-env",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a RoadRide-v0 option such a zip trained with (its observation layout), "
+        "typed as train.py's --env-kwarg (repeatable), e.g. obs_mode=full, "
+        "preview_points=10; both options stand for the zip's config.json",
     )
     p.add_argument("--episodes", type=int, default=50, help="roads per agent and condition (50)")
     p.add_argument("--seed", type=int, default=0, help="road seed of episode 0 (0); not 1000-1999")
@@ -217,10 +242,17 @@ class ModelSpec:
 
     name: str
     runs: tuple[tuple[str, str], ...]
+    #: The config document of the runs that are plain model zips (``--model-algo``).
+    config: dict[str, Any] | None = None
 
     @property
     def is_group(self) -> bool:
         return len(self.runs) > 1
+
+    def config_of(self, path: str) -> dict[str, Any] | None:
+        """The config document to load the run ``path`` with: this spec's for a plain
+        model zip, None for a run with its own config."""
+        return self.config if bare_model_zip(path) else None
 
 
 def _natural_key(path: Path) -> list[Any]:
@@ -259,7 +291,33 @@ def _nested_group_error(path: str, pattern: str | None = None) -> ValueError:
     )
 
 
-def expand_model(tokens: list[str]) -> ModelSpec:
+def model_config_from_args(args: argparse.Namespace) -> dict[str, Any] | None:
+    """The config document of ``--model-algo`` and ``--model-env`` (None without them)."""
+    if args.model_algo is None:
+        if args.model_env:
+            raise ValueError("--model-env needs --model-algo (the zip's algorithm)")
+        return None
+    from roadenv.training.config import parse_env_kwargs
+
+    try:
+        env_kwargs = parse_env_kwargs(list(args.model_env))
+    except TypeError as exc:  # an unknown option
+        raise ValueError(f"--model-env: {exc}") from exc
+    return {"algo": args.model_algo, "env_kwargs": env_kwargs}
+
+
+def _bare_zip_error(path: Path) -> ValueError:
+    return ValueError(
+        f"--model {str(path)!r} is a model zip with no {CONFIG_JSON} beside it (a plain SB3 "
+        "model.save() file): give its algorithm and the RoadRide-v0 options it trained "
+        "with, --model-algo ALGO --model-env KEY=VALUE ..., or write "
+        f"{path.parent / CONFIG_JSON} holding "
+        '{"algo": "ppo", "env_kwargs": {"obs_mode": "full", "preview_points": 10}} '
+        "with its algorithm and options (env_kwargs {} for the default env)"
+    )
+
+
+def expand_model(tokens: list[str], config: dict[str, Any] | None = None) -> ModelSpec:
     """The :class:`ModelSpec` of one ``--model [NAME=]PATH [PATH ...]``, every run checked
     (not loaded yet).
 
@@ -317,8 +375,12 @@ def expand_model(tokens: list[str]) -> ModelSpec:
         raise ValueError(f"--model {' '.join(tokens)}: none of these paths holds a run")
     runs_by_dir: dict[Path, str] = {}
     for path in found:
-        check_policy_path(path)
-        run_dir = resolve_run(path)[0].resolve()
+        bare = bare_model_zip(path)
+        if bare and config is None:
+            raise _bare_zip_error(path)
+        check_policy_path(path, config if bare else None)
+        # A plain zip is a run of its own (several may lie in one directory).
+        run_dir = (path.with_suffix("") if bare else resolve_run(path)[0]).resolve()
         if run_dir in runs_by_dir:
             raise ValueError(f"--model: the run {str(run_dir)!r} is given twice")
         runs_by_dir[run_dir] = str(path)
@@ -336,30 +398,40 @@ def expand_model(tokens: list[str]) -> ModelSpec:
                 "the agent with --model NAME=PATH ..."
             )
     if len(dirs) == 1:
-        return ModelSpec(name, ((dirs[0].name, runs_by_dir[dirs[0]]),))
+        return ModelSpec(name, ((dirs[0].name, runs_by_dir[dirs[0]]),), config)
     common = Path(os.path.commonpath([str(d) for d in dirs]))
     run_names = [d.relative_to(common).as_posix() for d in dirs]
     if len(set(run_names)) < len(run_names) or "." in run_names:
         run_names = [d.as_posix() for d in dirs]
-    return ModelSpec(name, tuple(zip(run_names, (runs_by_dir[d] for d in dirs), strict=True)))
+    runs = tuple(zip(run_names, (runs_by_dir[d] for d in dirs), strict=True))
+    return ModelSpec(name, runs, config)
 
 
-def models_from_args(specs: list[list[str]] | list[str], taken: list[str]) -> list[ModelSpec]:
+def models_from_args(
+    specs: list[list[str]] | list[str], taken: list[str], config: dict[str, Any] | None = None
+) -> list[ModelSpec]:
     """The :class:`ModelSpec` of each ``--model`` (see :func:`expand_model`), the runs
-    checked (not loaded yet) and the names distinct from ``taken`` and from each other."""
+    checked (not loaded yet) and the names distinct from ``taken`` and from each other.
+    ``config``: the document of the runs that are plain model zips
+    (:func:`model_config_from_args`); an error if no run is one."""
     out: list[ModelSpec] = []
     for spec in specs:
-        model = expand_model([spec] if isinstance(spec, str) else list(spec))
+        model = expand_model([spec] if isinstance(spec, str) else list(spec), config)
         if model.name in taken or model.name in (m.name for m in out):
             raise ValueError(f"agent name {model.name!r} is given twice; use --model NAME=PATH")
         out.append(model)
+    if config is not None and not any(bare_model_zip(p) for m in out for _, p in m.runs):
+        raise ValueError(
+            f"--model-algo and --model-env are for a --model that is a model zip with no "
+            f"{CONFIG_JSON} beside it, and no --model is one"
+        )
     return out
 
 
 def run(args: argparse.Namespace) -> int:
     """Check everything, load the agents, evaluate, write the files, print the tables."""
     names = agent_names_from_args(args.agents)
-    models = models_from_args(list(args.model), names)
+    models = models_from_args(list(args.model), names, model_config_from_args(args))
     if not names and not models:
         raise ValueError("nothing to evaluate: give --agents and/or --model")
     check_evaluation_seeds(args.seed, args.episodes)
@@ -397,10 +469,14 @@ def run(args: argparse.Namespace) -> int:
     for m in models:
         if m.is_group:
             pool[m.name] = SeedGroup(
-                {run: load_policy(path, name=f"{m.name}/{run}") for run, path in m.runs}
+                {
+                    run: load_policy(path, name=f"{m.name}/{run}", config=m.config_of(path))
+                    for run, path in m.runs
+                }
             )
         else:
-            pool[m.name] = load_policy(m.runs[0][1], name=m.name)
+            path = m.runs[0][1]
+            pool[m.name] = load_policy(path, name=m.name, config=m.config_of(path))
     if ORACLE in names:
         pool[ORACLE] = Oracle(
             warm_start=pool[warm] if warm in model_names else warm,

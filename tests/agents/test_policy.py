@@ -127,8 +127,9 @@ def test_bad_paths_are_clear_errors(tmp_path: Path, ppo_run: Path) -> None:
         load_policy(bad)
     # No or malformed config.
     (bad / "config.json").unlink()
-    with pytest.raises(RunDirError, match="config.json does not exist"):
+    with pytest.raises(RunDirError, match="a model zip with no config.json beside it") as info:
         check_policy_path(bad)
+    assert str(info.value).endswith(f"or write them to {bad / 'config.json'}")
     (bad / "config.json").write_text('{"algo": "dqn"}')
     with pytest.raises(ValueError, match="'algo' must be one of ppo, sac"):
         check_policy_path(bad)
