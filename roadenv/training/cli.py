@@ -15,18 +15,16 @@ import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from roadenv.rundir import ALGOS
-from roadenv.training.checkpoint import CheckpointError
-from roadenv.training.config import (
-    RunOptions,
-    TrainConfig,
-    make_train_config,
-    parse_env_kwargs,
-    parse_env_value,
-)
 from roadenv.training.presets import PRESETS
+
+if TYPE_CHECKING:
+    from roadenv.training.config import RunOptions, TrainConfig
+
+# Only the parser's names are imported above: ``--help`` needs no more. The config
+# (and the env), the trainer, torch and SB3 are imported where they are used.
 
 PROG = "train.py"
 DEFAULT_RUNS = Path("runs")
@@ -154,6 +152,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def env_kwargs_from_args(args: argparse.Namespace) -> dict[str, Any]:
     """Env options of ``--road-class``, ``--speed-kmh``, ``--obs-mode`` and ``--env-kwarg``."""
+    from roadenv.training.config import parse_env_kwargs, parse_env_value
+
     kw = parse_env_kwargs(list(args.env_kwarg))
     for key, raw in (
         ("road_class", args.road_class),
@@ -177,6 +177,8 @@ def _training_args_given(args: argparse.Namespace) -> bool:
 def options_from_args(args: argparse.Namespace, base: RunOptions | None = None) -> RunOptions:
     """RunOptions: explicit arguments over ``base`` (the saved options on resume) over defaults."""
     import dataclasses
+
+    from roadenv.training.config import RunOptions
 
     b = base or RunOptions()
     kw: dict[str, Any] = {}
@@ -215,6 +217,8 @@ def _model_path(run_dir: Path, config: Any) -> Path:
 
 
 def _saved_options(doc: dict[str, Any]) -> RunOptions:
+    from roadenv.training.config import RunOptions
+
     saved = dict(doc.get("options") or {})
     fields = {f for f in RunOptions.__dataclass_fields__}
     kw = {k: v for k, v in saved.items() if k in fields}
@@ -228,6 +232,7 @@ def _saved_options(doc: dict[str, Any]) -> RunOptions:
 
 def resolve(args: argparse.Namespace) -> tuple[TrainConfig, RunOptions, Path, bool]:
     """(config, options, run directory, resume?) from the parsed arguments."""
+    from roadenv.training.config import TrainConfig, make_train_config
     from roadenv.training.run import check_resume_config, read_saved_config
 
     if args.resume is not None:
@@ -279,6 +284,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``train.py``; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     args = build_parser().parse_args(argv)
+    from roadenv.training.checkpoint import CheckpointError
+
     try:
         return _main(args, argv)
     except (ValueError, TypeError, FileNotFoundError, CheckpointError, PermissionError) as exc:

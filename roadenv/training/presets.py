@@ -15,18 +15,39 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-import torch.nn as nn
-
-from agents.residual import check_residual
 from roadenv._validation import check_choice, check_positive
 from roadenv.rundir import check_action_repeat
 
-#: Activation functions a preset may name (a lookup table, not ``eval``).
-ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
+#: Activation functions a preset may name -> their torch.nn class (a lookup table, not
+#: ``eval``; torch is imported when a model is built, :func:`activation_class`).
+ACTIVATIONS: dict[str, str] = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU"}
 #: Learning-rate schedules a preset may name.
 LR_SCHEDULES = ("constant", "linear")
 #: A recipe's model: the run's final model.zip, or its validation-best checkpoint best/.
 MODEL_CHECKPOINTS = ("final", "best")
+
+
+def activation_class(name: str) -> Any:
+    """The ``torch.nn`` class of the activation ``name`` (one of :data:`ACTIVATIONS`)."""
+    import torch.nn as nn
+
+    return getattr(nn, ACTIVATIONS[check_choice("activation", name, ACTIVATIONS)])
+
+
+#: While the built-in presets at the end of this module are made, their residual laws
+#: are not looked up in the registry (that imports every law, and torch through them,
+#: so ``train.py --help`` would take seconds); tests/training/test_presets.py checks
+#: them. Every other preset (``dataclasses.replace``, a saved config) is checked whole.
+_BUILT_INS_UNCHECKED = True
+
+
+def _check_residual(preset: PPOPreset | SACPreset) -> None:
+    """The residual's law, scale and observation (:func:`agents.residual.check_residual`)."""
+    if _BUILT_INS_UNCHECKED:
+        return
+    from agents.residual import check_residual
+
+    check_residual(preset.residual, preset.residual_scale, preset.residual_observe)
 
 
 def _check_shared(preset: PPOPreset | SACPreset) -> None:
@@ -42,7 +63,7 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
     if not 0.0 < preset.gamma <= 1.0:
         raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
     check_action_repeat(preset.action_repeat, preset.frame_stack)
-    check_residual(preset.residual, preset.residual_scale, preset.residual_observe)
+    _check_residual(preset)
     if not isinstance(preset.residual_baseline, bool):
         raise ValueError(
             f"residual_baseline must be true or false, got {preset.residual_baseline!r}"
@@ -190,7 +211,7 @@ class PPOPreset:
             "sde_sample_freq": self.sde_sample_freq,
             "policy_kwargs": {
                 "net_arch": {"pi": list(self.net_arch), "vf": list(self.net_arch)},
-                "activation_fn": ACTIVATIONS[self.activation],
+                "activation_fn": activation_class(self.activation),
                 "log_std_init": self.log_std_init,
                 "ortho_init": self.ortho_init,
             },
@@ -285,7 +306,7 @@ class SACPreset:
             lr = _linear(self.learning_rate)
         policy_kwargs: dict[str, Any] = {
             "net_arch": list(self.net_arch),
-            "activation_fn": ACTIVATIONS[self.activation],
+            "activation_fn": activation_class(self.activation),
         }
         if self.use_sde:
             policy_kwargs["log_std_init"] = self.log_std_init
@@ -494,6 +515,8 @@ _PRESET_LIST: tuple[Preset, ...] = (
         name="crossq-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
 )
+
+_BUILT_INS_UNCHECKED = False
 
 #: Every preset by name.
 PRESETS: dict[str, Preset] = {p.name: p for p in _PRESET_LIST}

@@ -15,6 +15,21 @@ def test_every_preset_round_trips_and_builds_sb3_kwargs(name: str) -> None:
     assert preset_from_dict(preset.algo, preset_to_dict(preset)) == preset
     kw = preset.sb3_kwargs()
     assert kw["gamma"] == preset.gamma and "policy_kwargs" in kw
+    import torch.nn as nn
+
+    assert issubclass(kw["policy_kwargs"]["activation_fn"], nn.Module)
+
+
+@pytest.mark.parametrize("name", [n for n, p in PRESETS.items() if p.residual is not None])
+def test_every_built_in_residual_law_is_in_the_registry(name: str) -> None:
+    """The built-in presets are made without the registry (it imports every law); their
+    laws are checked here, as every other preset is checked when it is made."""
+    from agents.residual import check_residual
+
+    p = get_preset(name)
+    check_residual(p.residual, p.residual_scale, p.residual_observe)
+    with pytest.raises(ValueError, match="residual: unknown agent"):
+        dataclasses.replace(p, residual=p.residual + "_x")
 
 
 def test_a_linear_schedule_decays_the_learning_rate_to_zero() -> None:
