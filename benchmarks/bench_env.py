@@ -17,6 +17,7 @@ more than a step of the env). Targets on a 2-core machine: (a) >= 50,000 steps/s
 (b) >= 2,000,000 env-steps/s, (d) < 1 GB on either road.
 
     python benchmarks/bench_env.py [--quick]
+    python benchmarks/bench_env.py --single 5   # (a) only: 5 runs, the median ratio
 """
 
 from __future__ import annotations
@@ -120,9 +121,29 @@ def vector_env_memory(road_file: str | None = None) -> dict[str, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description="RoadRide-v0 speed and memory benchmark")
     ap.add_argument("--quick", action="store_true", help="shorter runs (noisier)")
+    ap.add_argument(
+        "--single",
+        type=int,
+        default=0,
+        metavar="N",
+        help="only (a): N runs of RoadRide-v0 and CartPole-v1 in turn, and the median ratio",
+    )
     args = ap.parse_args()
     q = 5 if args.quick else 1
     print(f"cores: {os.cpu_count()}")
+    if args.single > 0:
+        ratios = []
+        for _ in range(args.single):
+            a, cp = (
+                single_env_rate("RoadRide-v0", 10_000 // q),
+                single_env_rate("CartPole-v1", 10_000 // q),
+            )
+            ratios.append(a / cp)
+            print(f"(a) RoadRide-v0 {a:,.0f} steps/s, CartPole-v1 {cp:,.0f}: ratio {a / cp:.2f}")
+        print(
+            f"    median ratio RoadRide / CartPole over {args.single} runs: {np.median(ratios):.2f}"
+        )
+        return
     a = single_env_rate("RoadRide-v0", 10_000 // q)
     cp = single_env_rate("CartPole-v1", 10_000 // q)
     print(f"(a) gym.make('RoadRide-v0'), random actions, resets included: {a:>12,.0f} steps/s")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import operator
 from typing import Any
 
 import numpy as np
@@ -94,19 +95,18 @@ def _iso_class_indices(classes: tuple[str, ...]) -> np.ndarray:
 def _info_values(core: ec.RideCore, at: int | slice) -> dict[str, Any]:
     """Every info field of env ``at`` (an index) or of the envs ``at`` (a slice).
 
-    The one source of ``info`` for every layer: float64 for the signals, int64 for the
+    The definition of ``info`` for every layer: float64 for the signals, int64 for the
     class index, bool for the flags; a corner field is an array of four (FL FR RL RR).
     For a slice every value is a new array with a leading env axis; for an index the
-    scalars are numpy scalars and the corner arrays new arrays of four.
+    scalars are numpy scalars and the corner arrays new arrays of four. The vector
+    envs read it; the single env reads the same fields of :data:`INFO_FIELDS` through
+    :class:`InfoRow`, faster (tests/envs check that the two agree bit for bit).
     """
     info = {name: getattr(core, src)[at, col] for name, (src, col) in INFO_FIELDS.items()}
     info["speed_kmh"] = core.pos[at, 1] * 3.6
     info["payload_kg"] = core.payload[at]
-    index = _iso_class_indices(core.config.road_classes)[core.road_class_index[at]]
     # A measured road has no ISO class (the same type: a numpy int64 or an int64 array).
-    info["road_class_index"] = (
-        index * 0 + MEASURED_ROAD_INDEX if core.measured is not None else index
-    )
+    info["road_class_index"] = _class_indices(core)[core.road_class_index[at]]
     info["liftoff"] = core.flags[at, ec.F_LIFTOFF]
     info["overtravel"] = core.flags[at, ec.F_OVERTRAVEL]
     for name, v in info.items():
@@ -138,7 +138,8 @@ def info_arrays(core: ec.RideCore, mask: np.ndarray | None = None) -> dict[str, 
 
 def info_row(core: ec.RideCore, b: int) -> dict[str, Any]:
     """The info of env ``b`` as a single env reports it: :func:`info_arrays`'s values of
-    one env, numbers only, each with a numpy dtype.
+    one env, numbers only, each with a numpy dtype (:class:`InfoRow`, which a single env
+    builds once and calls every step).
 
     A float is a ``numpy.float64`` (a subclass of Python's float), the class index a
     ``numpy.int64``, a corner field a float64 array of four, and a flag a 0-d bool
@@ -146,10 +147,167 @@ def info_row(core: ec.RideCore, b: int) -> dict[str, Any]:
     array, and TorchRL's info reader needs a ``dtype`` (a Python bool has none), so a
     0-d array is the one form both batch as bool.
     """
-    info = _info_values(core, int(b))
-    for name in FLAG_KEYS:
-        info[name] = np.array(info[name])
-    return info
+    return InfoRow(core)(int(b))
+
+
+#: The core's arrays that :data:`INFO_FIELDS` reads, in the order :class:`InfoRow` joins
+#: their rows.
+_ROW_SOURCES: tuple[str, ...] = (_TERMS, _OUT, "state", "c_act")
+assert {src for src, _ in INFO_FIELDS.values()} <= set(_ROW_SOURCES)
+_SCALAR_KEYS = tuple(k for k, (_, col) in INFO_FIELDS.items() if not isinstance(col, slice))
+_CORNER_KEYS = tuple(k for k, (_, col) in INFO_FIELDS.items() if isinstance(col, slice))
+_EXTRA_KEYS = ("speed_kmh", "payload_kg", "road_class_index", *FLAG_KEYS)
+assert INFO_EXTRA == _EXTRA_KEYS
+#: Puts the values InfoRow gathers (scalars, corners, extras) in the order of INFO_KEYS.
+_IN_KEY_ORDER = operator.itemgetter(
+    *((*_SCALAR_KEYS, *_CORNER_KEYS, *_EXTRA_KEYS).index(k) for k in INFO_KEYS)
+)
+
+
+class InfoRow:
+    """:func:`info_row` of ``core``, read in one pass: ``InfoRow(core)(b)`` is the info of
+    env ``b``, the values of :func:`_info_values` for one env with the flags as 0-d
+    arrays, bit for bit; :meth:`lazy` is the same info, assembled when first read.
+
+    Made once per core (the single env makes one), it knows where each field lies in
+    the core's arrays (:data:`_ROW_SOURCES`, side by side) and each road class's ISO
+    index. Reading env ``b`` copies those arrays whole (:meth:`snapshot`, the one read
+    of the core: a single env's core holds one env, so that is its rows), and the info
+    is built from the copy (:meth:`build`): a corner field is a row of four of a new
+    array, so nothing aliases the core.
+    """
+
+    def __init__(self, core: ec.RideCore) -> None:
+        self.core = core
+        offsets: dict[str, int] = {}
+        width = 0
+        for src in _ROW_SOURCES:
+            offsets[src] = width
+            width += getattr(core, src).shape[1]
+        take: list[int] = []
+        for key in (*_SCALAR_KEYS, *_CORNER_KEYS):
+            src, col = INFO_FIELDS[key]
+            cols = range(col.start, col.stop) if isinstance(col, slice) else (col,)
+            take += [offsets[src] + c for c in cols]
+        self._width = width
+        self._take = np.array(take)
+        self._n_scalars = len(_SCALAR_KEYS)
+        self._classes = _class_indices(core)
+
+    def snapshot(self, b: int, flags: list[bool] | None = None) -> tuple[Any, ...]:
+        """Env ``b``'s values, copied: what :meth:`build` makes its info from (the core's
+        arrays of :data:`_ROW_SOURCES`, each copied whole, with the env's index, speed,
+        payload, class and flags; ``flags``: ``core.flags[b].tolist()`` if the caller
+        has it)."""
+        core = self.core
+        if flags is None:
+            flags = core.flags[b].tolist()
+        return (
+            (core.terms.copy(), core.out.copy(), core.state.copy(), core.c_act.copy()),
+            b,
+            core.pos[b, 1],
+            core.payload[b],
+            core.road_class_index[b],
+            flags[ec.F_LIFTOFF],
+            flags[ec.F_OVERTRAVEL],
+        )
+
+    def build(self, snapshot: tuple[Any, ...]) -> dict[str, Any]:
+        """The info of a :meth:`snapshot`, in the order of :data:`INFO_KEYS`."""
+        arrays, b, speed, payload, class_index, liftoff, overtravel = snapshot
+        rows = np.concatenate(arrays, axis=1)
+        values = rows.take(self._take + b * self._width if b else self._take)
+        n = self._n_scalars
+        gathered = (
+            *values[:n],  # numpy.float64 scalars
+            *values[n:].reshape(-1, 4),  # the corner fields: rows of the new array
+            speed * 3.6,
+            payload,
+            self._classes[class_index],
+            np.array(liftoff),  # 0-d bool arrays
+            np.array(overtravel),
+        )
+        return dict(zip(INFO_KEYS, _IN_KEY_ORDER(gathered), strict=True))
+
+    def __call__(self, b: int) -> dict[str, Any]:
+        return self.build(self.snapshot(b))
+
+    def lazy(self, b: int, flags: list[bool] | None = None) -> StepInfo:
+        """Env ``b``'s info as a :class:`StepInfo`: its values copied now, the dict built
+        when it is first read (``flags`` as for :meth:`snapshot`)."""
+        info = _new_step_info(StepInfo)
+        info._source = (self, self.snapshot(b, flags))
+        return info
+
+
+class StepInfo(dict):  # type: ignore[type-arg]
+    """The info of one step of the single env: a dict whose items are built when it is
+    first read, from a copy of the env's values taken when the step ended
+    (:meth:`InfoRow.lazy`).
+
+    Most steps' infos are never read (a training loop drops them), and building one
+    costs about as much as the physics step. Reading it any way (an item, a key test,
+    iteration, ``len``, ``items``, printing, comparing, copying, pickling, setting a
+    key) builds every item first, so it holds exactly the items of :func:`info_row`,
+    in the order of :data:`INFO_KEYS`; ``dict(info)`` is a plain dict of them. Only C
+    code that reads a dict's storage directly (``json``, a C extension's
+    ``PyDict_Next``) would see it empty before it is read.
+    """
+
+    __slots__ = ("_source",)
+    _source: tuple[InfoRow, tuple[Any, ...]] | None
+
+    def __init__(self, reader: InfoRow, snapshot: tuple[Any, ...]) -> None:
+        self._source = (reader, snapshot)
+
+    def _fill(self) -> None:
+        source = self._pending()
+        if source is not None:
+            self._source = None
+            dict.update(self, source[0].build(source[1]))
+
+    def _pending(self) -> tuple[InfoRow, tuple[Any, ...]] | None:
+        try:
+            return self._source
+        except AttributeError:  # made by copy or pickle (without __init__): built already
+            return None
+
+    def __getstate__(self) -> None:
+        """Nothing besides the items (built before pickling): a copy is a built StepInfo."""
+        return None
+
+
+#: A StepInfo without running __init__ (the hot path of :meth:`InfoRow.lazy`).
+_new_step_info = dict.__new__
+
+
+def _reads_first(name: str) -> Any:
+    method = getattr(dict, name)
+
+    def read(self: StepInfo, *args: Any, **kwargs: Any) -> Any:
+        self._fill()
+        return method(self, *args, **kwargs)
+
+    read.__name__ = read.__qualname__ = name
+    read.__doc__ = method.__doc__
+    return read
+
+
+# Every dict method that reads or changes the items builds them first.
+for _name in (
+    "__getitem__", "__setitem__", "__delitem__", "__contains__", "__iter__", "__reversed__",
+    "__len__", "__repr__", "__eq__", "__ne__", "__or__", "__ror__", "__ior__", "__reduce_ex__",
+    "get", "keys", "values", "items", "copy", "pop", "popitem", "setdefault", "update", "clear",
+):  # fmt: skip
+    setattr(StepInfo, _name, _reads_first(_name))
+del _name
+
+
+def _class_indices(core: ec.RideCore) -> np.ndarray:
+    """``info["road_class_index"]`` of each of the core's road classes: its ISO 8608
+    index, or :data:`MEASURED_ROAD_INDEX` for all on a measured road."""
+    index = _iso_class_indices(core.config.road_classes)
+    return index * 0 + MEASURED_ROAD_INDEX if core.measured is not None else index
 
 
 def info_rows(core: ec.RideCore) -> list[dict[str, Any]]:

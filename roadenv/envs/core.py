@@ -587,9 +587,9 @@ class RideCore:
                 f"actions must have shape ({self.batch_size}, 4), one row of four damper "
                 f"commands (FL, FR, RL, RR) per env; got shape {a.shape}"
             )
-        if not np.isfinite(a).all():
+        self._action[:] = a  # the kernel's float64 copy; the state is untouched until it runs
+        if not _all_finite(self._action):
             raise ValueError("action must be finite: NaN or infinite damper command given")
-        self._action[:] = a
         fn = _step_parallel if self.batch_size >= vc.PARALLEL_MIN_BATCH else _step_serial
         if "step" in self._unchecked:
             announce_compilation(fn)
@@ -628,6 +628,17 @@ class RideCore:
         :func:`roadenv.vehicle.damper.damping_to_action` for this config's car."""
         v = self.config.vehicle
         return damper.damping_to_action(np.asarray(damping, dtype=float), v.c_min, v.c_max)
+
+
+#: Up to this many values, a Python loop checks them faster than a numpy reduction.
+_FEW_VALUES = 64
+
+
+def _all_finite(x: np.ndarray) -> bool:
+    """Whether every value of the float64 array ``x`` is finite (neither NaN nor infinite)."""
+    if x.size <= _FEW_VALUES:  # a single env's four commands: no numpy call per step
+        return all(map(math.isfinite, x.ravel().tolist()))
+    return bool(np.isfinite(x).all())
 
 
 def kernel_constants(config: RideConfig) -> np.ndarray:

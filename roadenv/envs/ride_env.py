@@ -102,7 +102,10 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
     `numpy.float64`, a `numpy.int64` (the class index), a 0-d bool array (the flags)
     or a float64 array of four (FL, FR, RL, RR), so the vector env (which adds
     Gymnasium's `_key` masks), a `SyncVectorEnv` of single envs and TensorDict-based
-    libraries (TorchRL) all see the same keys and types.
+    libraries (TorchRL) all see the same keys and types. The single env's `info` is a
+    dict built when it is first read (`roadenv.envs._common.StepInfo`, from a copy of
+    the step's values), so a step whose info nobody reads costs the physics only;
+    reading it any way gives these items, and `dict(info)` is a plain dict of them.
 
     ## Starting State
 
@@ -182,6 +185,7 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
         self.action_space = _common.action_space()
         self.observation_space = _common.observation_space(self.core)
         self.observation_names = _common.observation_names(self.core)
+        self._info = _common.InfoRow(self.core)
         self._renderer: Any = None
         self._ended = False
 
@@ -201,10 +205,10 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
         self.core.rngs[0] = self.np_random
         self.core.reset()
         self._ended = False
-        return self.core.obs[0].copy(), _common.info_row(self.core, 0)
+        return self.core.obs[0].copy(), self._info.lazy(0)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = np.asarray(action, dtype=np.float64)
+        a = np.asarray(action)  # the core copies it into its float64 buffer
         if a.shape != (4,):
             raise ValueError(
                 "action must have shape (4,), the damper commands FL, FR, RL, RR in "
@@ -215,17 +219,17 @@ class RoadRideEnv(gym.Env[np.ndarray, np.ndarray]):
                 "RoadRide-v0: step() called after the episode ended (terminated or "
                 "truncated); call reset() first. The car drives on past the episode's end."
             )
-        self.core.step(a[None, :])
         core = self.core
-        terminated = bool(core.flags[0, ec.F_TERMINATED])
-        truncated = bool(core.flags[0, ec.F_TRUNCATED])
+        core.step(a.reshape(1, 4))
+        flags = core.flags[0].tolist()
+        terminated, truncated = flags[ec.F_TERMINATED], flags[ec.F_TRUNCATED]
         self._ended = self._ended or terminated or truncated
         return (
             core.obs[0].copy(),
-            float(core.terms[0, ec.T_REWARD]),
+            core.terms.item(0, ec.T_REWARD),
             terminated,
             truncated,
-            _common.info_row(core, 0),
+            self._info.lazy(0, flags),
         )
 
     def render(self) -> np.ndarray | None:  # type: ignore[override]
