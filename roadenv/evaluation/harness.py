@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from agents import make_agent
+from roadenv._progress import progress_bar
 from roadenv._validation import check_positive_int
 from roadenv.envs.config import RideConfig, make_config
 from roadenv.envs.core import measured_road
@@ -111,7 +112,7 @@ def parse_conditions(text: str) -> list[tuple[str, float]]:
             v = float(speed)
         except ValueError as exc:
             raise ValueError(f"condition {item!r}: speed must be a number in km/h") from exc
-        out.append((cls.strip().upper(), v))
+        out.append((cls.strip(), v))
     if not out:
         raise ValueError("conditions must name at least one CLASS:SPEED_KMH pair")
     return check_conditions(out)
@@ -137,6 +138,8 @@ def check_conditions(conditions: Sequence[tuple[str, float]]) -> list[tuple[str,
         cfg = make_config(**road_options(cls), speed_kmh=v)
         if cfg.road_file is not None:
             measured_road(cfg)
+        else:
+            cls = str(cfg.road_class)  # the class as the config keeps it (upper case)
         if (cls, v) in out:
             raise ValueError(f"condition {cls}:{v:g} is given twice")
         out.append((cls, v))
@@ -368,8 +371,9 @@ def evaluate(
             is solved on every road, its commands replayed; every agent then gets its
             ``gap_closed`` (:meth:`ConditionResult.gap_closed`). The oracle is solved
             once per condition, whatever seed groups there are.
-        progress: show a tqdm bar over the drives (agents and runs) x conditions (and
-            one over the oracle's roads).
+        progress: show the progress over the drives (agents and runs) x conditions (and
+            over the oracle's roads): a bar on a terminal, plain lines in a log
+            (:func:`roadenv._progress.progress_bar`).
         psd: keep the heave-acceleration PSD of each agent (for the figure; a seed
             group's is the mean over its runs).
         active_bound: the active limit per condition (:data:`ActiveBound`), stored as
@@ -428,11 +432,9 @@ def evaluate(
                 else:
                     bound[cls, v, name, run] = bind_agent(label, policy, cfg)
 
-    from tqdm.auto import tqdm
-
     results: list[ConditionResult] = []
     n_drives = sum(len(d) for d in drivers.values())
-    bar = tqdm(total=len(conds) * n_drives, disable=not progress, unit="agent", desc="evaluate")
+    bar = progress_bar(len(conds) * n_drives, "evaluate", "agents", enabled=progress)
     try:
         for cls, v in conds:
             cres = ConditionResult(road_class=cls, speed_kmh=v)

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from roadenv.envs.config import RewardWeights, RideConfig, make_config, merge_env_kwargs
+from roadenv.road.iso8608 import iso_class
 from roadenv.rundir import ALGOS
 from roadenv.training.presets import (
     DEFAULT_PRESET,
@@ -127,7 +128,7 @@ def parse_env_value(key: str, raw: str) -> Any:
         items = [x for x in raw.split(",")]
         values = [_parse_scalar(key, x, like) for x in items]
         if key == "road_class":
-            values = [str(v).upper() for v in values]
+            values = [iso_class(v) for v in values]
         return values[0] if len(values) == 1 else tuple(values)
     return _parse_scalar(key, raw, default)
 
@@ -270,7 +271,8 @@ class RunOptions:
         baselines: classical laws in the final evaluation; ``"auto"`` = the best
             classical law by mean reward on the test roads.
         tensorboard: also log to TensorBoard under ``RUN_DIR/tensorboard``.
-        progress_bar: SB3's tqdm/rich progress bar.
+        progress_bar: the training's progress (a bar on a terminal, plain lines in a
+            log: :class:`~roadenv.training.callbacks.TrainingProgress`).
         verbose: SB3 verbosity (0 or 1).
     """
 
