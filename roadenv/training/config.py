@@ -31,6 +31,7 @@ from roadenv.envs.config import RewardWeights, RideConfig, make_config, merge_en
 from roadenv.rundir import ALGOS
 from roadenv.training.presets import (
     DEFAULT_PRESET,
+    RETIRED_HYPERPARAMETERS,
     Preset,
     get_preset,
     preset_defaults,
@@ -248,6 +249,8 @@ class TrainConfig:
         if all(k in defaults and defaults[k] == hyper[k] for k in later):
             for k in later:
                 del hyper[k]
+            # A run saved while a retired field existed holds it at its inert value.
+            hyper.update({k: v for k, v in RETIRED_HYPERPARAMETERS.items() if k in keep})
             out.add(_digest(doc))
         return out
 

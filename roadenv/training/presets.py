@@ -55,15 +55,6 @@ def _check_shared(preset: PPOPreset | SACPreset) -> None:
         )
     if preset.residual_roughness and preset.residual is None:
         raise ValueError("residual_roughness needs a residual law (residual=None has no law)")
-    penalty = preset.residual_penalty
-    if (
-        isinstance(penalty, bool)
-        or not isinstance(penalty, (int, float))
-        or not 0.0 <= penalty <= 100.0
-    ):
-        raise ValueError(f"residual_penalty must be a number in [0, 100], got {penalty!r}")
-    if penalty > 0.0 and preset.residual is None:
-        raise ValueError("residual_penalty needs a residual law (residual=None has no law)")
     if not isinstance(preset.residual_env, dict):
         raise ValueError(
             f"residual_env must be a dict of RoadRide-v0 options, got {preset.residual_env!r}"
@@ -150,9 +141,6 @@ class PPOPreset:
     # The network also sees the road's roughness from the preview (agents.residual's
     # ROUGHNESS_CHANNEL): what tells the classes apart where they are drawn.
     residual_roughness: bool = False
-    # Train on the reward minus residual_penalty * mean(r^2), r the network's clipped
-    # correction (roadenv.training.residual.CorrectionPenaltyVecEnv); 0: none.
-    residual_penalty: float = 0.0
 
     # The recipe's model: "final" (the run's model.zip) or "best", the run's
     # validation-best checkpoint best/ (picked on the validation roads), which the
@@ -246,15 +234,10 @@ class SACPreset:
     residual_observe: str = "command"  # as PPOPreset.residual_observe
     residual_baseline: bool = False  # as PPOPreset.residual_baseline
     residual_roughness: bool = False  # as PPOPreset.residual_roughness
-    residual_penalty: float = 0.0  # as PPOPreset.residual_penalty
     # n-step returns (SB3's NStepReplayBuffer): the critic's target sums n discounted
     # rewards before it bootstraps, so a cost that comes some steps after the action
     # reaches the critic sooner; 1 = the one-step target.
     n_step: int = 1
-    # Two time scales (roadenv.training.timescale): the actor learns at this fraction of
-    # learning_rate, the critics and the entropy coefficient at learning_rate; 1 = SB3's
-    # one rate for all.
-    actor_lr_ratio: float = 1.0
     model_checkpoint: str = "final"  # as PPOPreset.model_checkpoint
     eval_freq: int = 0  # as PPOPreset.eval_freq
 
@@ -270,9 +253,6 @@ class SACPreset:
             raise ValueError(f"n_step must be an integer in [1, 1000], got {self.n_step!r}")
         if not 1 <= self.n_step <= 1000:
             raise ValueError(f"n_step must be an integer in [1, 1000], got {self.n_step!r}")
-        ratio = self.actor_lr_ratio
-        if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not 0 < ratio <= 1:
-            raise ValueError(f"actor_lr_ratio must be a number in (0, 1], got {ratio!r}")
         if isinstance(self.ent_coef, str) and not self.ent_coef.startswith("auto"):
             raise ValueError(
                 f"ent_coef must be 'auto', 'auto_<init>' or a number, got {self.ent_coef!r}"
@@ -506,6 +486,12 @@ DEFAULT_PRESET: dict[str, str] = {
 }
 
 
+#: Hyperparameters that left the presets with the trials that used them
+#: (``experiments/sac_drift_knobs/``), and the value at which they had no effect: a
+#: ``config.json`` that holds one at that value reads as if it did not.
+RETIRED_HYPERPARAMETERS: dict[str, Any] = {"residual_penalty": 0.0, "actor_lr_ratio": 1.0}
+
+
 def get_preset(name: str) -> Preset:
     """The preset called ``name``; ValueError listing the valid names otherwise."""
     if name not in PRESETS:
@@ -550,11 +536,18 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
     if algo not in classes:
         raise ValueError(f"algo must be one of {', '.join(classes)}, got {algo!r}")
     cls = classes[algo]
+    kw = dict(values)
+    for key, inert in RETIRED_HYPERPARAMETERS.items():
+        if key in kw and kw.pop(key) != inert:
+            raise ValueError(
+                f"hyperparameter {key} = {values[key]!r}: the field left the presets with the "
+                f"trials that used it (experiments/sac_drift_knobs/); only {key} = {inert!r}, "
+                "which had no effect, still reads"
+            )
     names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - names)
+    unknown = sorted(set(kw) - names)
     if unknown:
         raise ValueError(f"unknown {algo} hyperparameter(s) {', '.join(unknown)}")
-    kw = dict(values)
     if "net_arch" in kw:
         kw["net_arch"] = tuple(int(x) for x in kw["net_arch"])
     if "residual_env" in kw and not isinstance(kw["residual_env"], dict):

@@ -57,7 +57,6 @@ from roadenv.training.config import (
     config_mismatch,
     train_config_from_document,
 )
-from roadenv.training.timescale import two_timescale
 
 #: config.json field: the budgets a run had before ``--resume --timesteps`` changed it.
 BUDGET_HISTORY = "budget_history"
@@ -124,9 +123,7 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
     """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states;
     a residual recipe's law wraps it first (:class:`ResidualVecEnv`), and with
     ``residual_baseline`` the law's reward on the same roads is taken off the monitored
-    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`) and with
-    ``residual_penalty`` the correction's cost
-    (:class:`~roadenv.training.residual.CorrectionPenaltyVecEnv`); with
+    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`); with
     ``action_repeat`` above 1 each step of the result is that many of the env's
     (:class:`~roadenv.training.repeat.ActionRepeatVecEnv`)."""
     from stable_baselines3.common.vec_env import VecMonitor
@@ -155,10 +152,6 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
         from roadenv.training.baseline import LawBaselineVecEnv
 
         venv = LawBaselineVecEnv(venv, base)
-    if base is not None and config.preset.residual_penalty > 0.0:
-        from roadenv.training.residual import CorrectionPenaltyVecEnv
-
-        venv = CorrectionPenaltyVecEnv(venv, config.preset.residual_penalty)
     if config.preset.action_repeat > 1:
         from roadenv.training.repeat import ActionRepeatVecEnv
 
@@ -200,7 +193,7 @@ def make_model(
     config: TrainConfig, venv: Any, tensorboard_log: str | None = None, verbose: int = 0
 ) -> Any:
     """A fresh SB3 model of the config's algorithm and preset on ``venv``."""
-    model = training_class(config)(
+    return algo_class(config.algo)(
         "MlpPolicy",
         venv,
         seed=config.seed,
@@ -209,27 +202,6 @@ def make_model(
         tensorboard_log=tensorboard_log,
         **config.preset.sb3_kwargs(),
     )
-    return _with_actor_rate(model, config)
-
-
-def training_class(config: TrainConfig) -> Any:
-    """The class that trains the config's algorithm: SB3's, or with a slower actor.
-
-    An off-policy preset's ``actor_lr_ratio`` below 1 trains with
-    :func:`roadenv.training.timescale.two_timescale` of the algorithm's class; the saved
-    model loads with the plain class (``agents.policy.algo_class``).
-    """
-    cls = algo_class(config.algo)
-    if getattr(config.preset, "actor_lr_ratio", 1.0) == 1.0:
-        return cls
-    return two_timescale(cls)
-
-
-def _with_actor_rate(model: Any, config: TrainConfig) -> Any:
-    ratio = getattr(config.preset, "actor_lr_ratio", 1.0)
-    if ratio != 1.0:
-        model.actor_lr_ratio = float(ratio)
-    return model
 
 
 def env_rng_states(venv: Any) -> list[dict[str, Any]]:
@@ -506,7 +478,7 @@ def train(
             ) from exc
         venv.training = True
         try:
-            model = training_class(config).load(
+            model = algo_class(config.algo).load(
                 str(ckpt.model),
                 env=with_frame_stack(venv, config),
                 device="cpu",
@@ -517,7 +489,6 @@ def train(
             raise ck.CheckpointError(
                 f"cannot load model {ckpt.model}: {type(exc).__name__}: {exc}"
             ) from exc
-        model = _with_actor_rate(model, config)
         if int(model.num_timesteps) != ckpt.num_timesteps:
             raise ck.CheckpointError(
                 f"checkpoint {ckpt.path}: model.zip is at {model.num_timesteps} steps, "

@@ -68,10 +68,27 @@ def test_n_step_returns_use_sb3s_n_step_buffer_and_bad_values_are_refused() -> N
             dataclasses.replace(get_preset("sac-default"), n_step=bad)
 
 
-@pytest.mark.parametrize("ratio", [0, -0.1, 1.5, True, "0.1"])
-def test_a_bad_actor_learning_rate_ratio_is_refused(ratio: object) -> None:
-    with pytest.raises(ValueError, match=r"actor_lr_ratio must be a number in \(0, 1\]"):
-        dataclasses.replace(get_preset("sac-default"), actor_lr_ratio=ratio)
+def test_a_retired_field_reads_at_its_inert_value_only() -> None:
+    """actor_lr_ratio and residual_penalty left the presets (experiments/sac_drift_knobs):
+    a config.json that holds one at the value that had no effect reads and resumes
+    (its checkpoints' digest is one of the config's); any other value is refused."""
+    import hashlib
+    import json
+
+    from roadenv.training import make_train_config
+    from roadenv.training.config import train_config_from_document
+
+    cfg = make_train_config("sac", "sac-fast", timesteps=1024)
+    doc = cfg.to_dict()
+    doc["hyperparameters"].update(actor_lr_ratio=1.0, residual_penalty=0.0)
+    old = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
+    back = train_config_from_document(doc, "config.json")
+    assert back == cfg
+    assert old in back.digests(doc["hyperparameters"]) and old != back.digest()
+    for key, value in (("actor_lr_ratio", 0.25), ("residual_penalty", 0.1)):
+        bad = {**doc["hyperparameters"], key: value}
+        with pytest.raises(ValueError, match=rf"{key} = {value}: the field left the presets"):
+            preset_from_dict("sac", bad)
 
 
 def test_sac_n30_is_the_recipe_of_its_seeds() -> None:
@@ -87,7 +104,7 @@ def test_sac_n30_is_the_recipe_of_its_seeds() -> None:
     assert p.residual == "preview_lqr_kf" and p.residual_scale == 0.5
     assert p.residual_baseline and p.residual_observe == "change"
     assert (p.model_checkpoint, p.eval_freq) == ("best", 10_000)
-    assert p.actor_lr_ratio == 1.0 and p.gamma == 0.99 and p.ent_coef == "auto"
+    assert p.gamma == 0.99 and p.ent_coef == "auto"
 
 
 def test_a_bad_model_checkpoint_is_refused() -> None:

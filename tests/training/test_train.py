@@ -430,42 +430,6 @@ def test_the_reference_law_has_the_policys_information() -> None:
     }))  # fmt: skip
 
 
-@pytest.mark.parametrize("algo", ["sac", "tqc", "crossq"])
-def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(
-    tmp_path: Path, algo: str
-) -> None:
-    from agents.policy import algo_class
-    from roadenv.training.run import training_class
-
-    config = make_train_config(
-        algo, f"{algo}-fast", timesteps=600, n_envs=2, env_kwargs={"episode_seconds": 0.5}
-    )
-    base = algo_class(algo)
-    assert training_class(config) is base  # ratio 1: the library's class itself
-    preset = dataclasses.replace(config.preset, actor_lr_ratio=0.25, learning_starts=100)
-    config = dataclasses.replace(config, preset=preset)
-    assert issubclass(training_class(config), base) and training_class(config) is not base
-    run = tmp_path / "slow"
-    lr = preset.learning_rate
-    for budget in (600, 800):  # a fresh run, then resumed for longer
-        res = train(
-            dataclasses.replace(config, timesteps=budget), QUIET, run,
-            resume=budget > 600, log=open(os.devnull, "w"),
-        )  # fmt: skip
-        assert res.completed and res.num_timesteps >= budget
-        # The model loads with the library's own class; its optimizers' rates are
-        # those of its last gradient step: the actor at a quarter of the critics'.
-        model = base.load(str(run / "model.zip"), device="cpu")
-        assert model.actor_lr_ratio == 0.25
-        rates = [
-            opt.param_groups[0]["lr"]
-            for opt in (model.actor.optimizer, model.critic.optimizer, model.ent_coef_optimizer)
-        ]
-        assert rates == pytest.approx([0.25 * lr, lr, lr])
-    doc = json.loads((run / "config.json").read_text())
-    assert doc["hyperparameters"]["actor_lr_ratio"] == 0.25
-
-
 def test_a_preset_that_keeps_its_best_checkpoint_validates_and_evaluates_it(
     tmp_path: Path,
 ) -> None:

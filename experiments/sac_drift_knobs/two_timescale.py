@@ -6,8 +6,9 @@ critic, are the classical condition under which an actor-critic follows the crit
 gradient averaged over many critic updates (Borkar 1997; Konda and Tsitsiklis 2000).
 On RoadRide-v0's residual recipes it did not stop residual SAC's drift from its law:
 with the actor at a tenth or a third of the critics' 3e-4 it drifts as with one rate,
-while the whole learner at 1e-4 drifts later (docs/training.md, the trials). It is
-kept as a preset field for such trials.
+while the whole learner at 1e-4 drifts later (docs/training.md, the trials). It was
+the preset field ``actor_lr_ratio`` of those trials (README.md here); the product's
+presets no longer have it, and the class is kept here with the trials as their record.
 
 :func:`two_timescale` derives, from an algorithm class, one whose actor learns at
 ``actor_lr_ratio`` times the schedule's rate; everything else is the base class's. The
