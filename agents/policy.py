@@ -43,7 +43,7 @@ from roadenv.rundir import (
     frame_stack_of,
     normalises_observations,
     read_run_config,
-    residual_of,
+    residual_section,
 )
 
 #: algo name -> (module, class) of the model that loads it (TQC, CrossQ: sb3-contrib).
@@ -416,14 +416,20 @@ def load_policy(path: str | Path, name: str | None = None, device: str = "cpu") 
 def residual_base(doc: dict[str, Any]) -> ResidualBase | None:
     """The law under the run's residual policy (designed as in training), or None.
 
-    The law is designed for the run's env options with ``residual_env`` over them.
+    The law is designed for the run's env options with the section's ``env`` over them
+    (:func:`roadenv.rundir.residual_section`).
     """
-    spec = residual_of(doc)
-    if spec is None:
+    section = residual_section(doc)
+    if section is None:
         return None
-    law, scale, design_env, observe, roughness = spec
+    law = section.get("law")
+    if not isinstance(law, str):
+        raise RunDirError(
+            f"config.json: hyperparameters.residual.law must be a law name, got {law!r}"
+        )
+    options = {k: section[k] for k in ("scale", "observe", "roughness") if k in section}
     try:
-        config = make_config(**merge_env_kwargs(doc["env_kwargs"], design_env))
-        return ResidualBase(law, config, scale, observe, roughness=roughness)
+        config = make_config(**merge_env_kwargs(doc["env_kwargs"], section["env"]))
+        return ResidualBase(law, config, **options)
     except (TypeError, ValueError) as exc:
         raise RunDirError(f"config.json: residual law {law!r}: {exc}") from exc

@@ -15,7 +15,7 @@ and the correction only has to learn what the law's linear model misses (the cli
 semi-active force, the bump stops, the reward's non-quadratic terms).
 
 The law is designed once, for the config it is given (in training: the training
-env's, or the recipe's ``residual_env`` over it), and that design is part of the
+env's, or the recipe's ``residual.env`` over it), and that design is part of the
 policy: binding the policy to another condition's env checks the layout and keeps the
 design, as a trained network keeps its weights. A law with memory (the Kalman laws)
 carries it in the policy's ``state``, restarted at ``episode_start``.
@@ -81,19 +81,19 @@ def check_residual(law: Any, scale: Any, observe: Any = "command") -> None:
     an ``observe`` not in :data:`RESIDUAL_OBSERVE`."""
     if observe not in RESIDUAL_OBSERVE:
         raise ValueError(
-            f"residual_observe must be one of {', '.join(RESIDUAL_OBSERVE)}, got {observe!r}"
+            f"residual.observe must be one of {', '.join(RESIDUAL_OBSERVE)}, got {observe!r}"
         )
     if law is not None:
         if not isinstance(law, str):
-            raise ValueError(f"residual must be a law name or None, got {law!r}")
+            raise ValueError(f"residual.law must be a law name or None, got {law!r}")
         try:
             check_agent_name(law)
         except ValueError as exc:
-            raise ValueError(f"residual: {exc}") from exc
+            raise ValueError(f"residual.law: {exc}") from exc
     if isinstance(scale, bool) or not isinstance(scale, (int, float)):
-        raise ValueError(f"residual_scale must be a number in (0, 2], got {scale!r}")
+        raise ValueError(f"residual.scale must be a number in (0, 2], got {scale!r}")
     if not 0.0 < float(scale) <= MAX_RESIDUAL_SCALE:
-        raise ValueError(f"residual_scale must be in (0, {MAX_RESIDUAL_SCALE:g}], got {scale!r}")
+        raise ValueError(f"residual.scale must be in (0, {MAX_RESIDUAL_SCALE:g}], got {scale!r}")
 
 
 class ResidualBase:
@@ -135,14 +135,14 @@ class ResidualBase:
             new_state = getattr(self.law, "new_state", None)
             if isinstance(self.law, ScheduledLaw):
                 raise ValueError(
-                    f"residual_observe='estimate' needs lqr_kf or preview_lqr_kf designed for "
+                    f"residual.observe='estimate' needs lqr_kf or preview_lqr_kf designed for "
                     f"one speed (a fixed speed_kmh); {law!r} is scheduled on the speed here "
-                    f"(a Kalman estimate's size changes with it); use residual_observe one of "
+                    f"(a Kalman estimate's size changes with it); use residual.observe one of "
                     f"{', '.join(o for o in RESIDUAL_OBSERVE if o != 'estimate')}"
                 )
             if new_state is None:
                 raise ValueError(
-                    f"residual_observe='estimate' needs a law with a state estimate "
+                    f"residual.observe='estimate' needs a law with a state estimate "
                     f"(lqr_kf, preview_lqr_kf), got {law!r}"
                 )
             st = new_state(1)
@@ -157,11 +157,11 @@ class ResidualBase:
         self._slopes: tuple[np.ndarray, np.ndarray] | None = None
         if roughness is not False:
             if roughness is not True:
-                raise ValueError(f"residual_roughness must be true or false, got {roughness!r}")
+                raise ValueError(f"residual.roughness must be true or false, got {roughness!r}")
             points = sum(1 for n in self.observation_names if n.startswith("preview_left_"))
             if points < 2:
                 raise ValueError(
-                    "residual_roughness needs a front preview of at least 2 points "
+                    "residual.roughness needs a front preview of at least 2 points "
                     f"(preview_points >= 2), the layout has {points}"
                 )
             cfg = self.law.design_config

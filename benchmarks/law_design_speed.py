@@ -10,7 +10,7 @@ score at another design speed shows a timing error of the law's design model (th
 env's damper responds with a lag, ``damper_lag``, that the design omits). A second
 table drives the law of the driven speed with its command extrapolated k steps ahead
 from its last change, which is what a residual policy that sees that change
-(``residual_observe="change"``) can learn.
+(``residual.observe="change"``) can learn.
 
     python benchmarks/law_design_speed.py [--episodes 16] [--seed 100] \\
         [--speed-kmh 70] [--design 60,65,70,72.5,75,77.5,80,90]

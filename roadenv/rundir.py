@@ -9,6 +9,7 @@ is read by :func:`find_zoo_run`.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -97,27 +98,56 @@ def action_repeat_of(doc: dict[str, Any]) -> int:
         raise RunDirError(f"config.json: hyperparameters.{exc}") from exc
 
 
-def residual_of(doc: dict[str, Any]) -> tuple[Any, Any, dict[str, Any], Any, Any] | None:
-    """(law, scale, design env options, observe, roughness) of a residual run, or None
-    (``hyperparameters``' ``residual``, ``residual_scale``, ``residual_env``,
-    ``residual_observe`` and ``residual_roughness``; see :mod:`agents.residual`, whose
-    ``ResidualBase`` checks them where the law is built)."""
-    hp = doc.get("hyperparameters") or {}
-    law = hp.get("residual")
-    if law is None:
+#: The residual section's fields as a ``config.json`` held them before the section:
+#: flat hyperparameters beside ``residual``, which then held the law's name (or null).
+LEGACY_RESIDUAL_FIELDS: dict[str, str] = {
+    "residual_scale": "scale",
+    "residual_env": "env",
+    "residual_observe": "observe",
+    "residual_baseline": "baseline",
+    "residual_roughness": "roughness",
+}
+
+
+def residual_hyperparameters(hyper: Mapping[str, Any]) -> dict[str, Any]:
+    """``hyperparameters`` with the residual as one section: ``residual`` an object
+    (``law``, ``scale``, ``env``, ``observe``, ``baseline``, ``roughness``) or null.
+
+    A document written before the section (``residual`` the law's name, the
+    ``residual_*`` fields of :data:`LEGACY_RESIDUAL_FIELDS` beside it) is folded into
+    it; one written with the section is returned as it is (a copy).
+    """
+    out = dict(hyper)
+    if isinstance(out.get("residual"), Mapping):
+        return out
+    legacy = {field: out.pop(key) for key, field in LEGACY_RESIDUAL_FIELDS.items() if key in out}
+    law = out.get("residual")
+    out["residual"] = None if law is None else {"law": law, **legacy}
+    return out
+
+
+def residual_section(doc: Mapping[str, Any]) -> dict[str, Any] | None:
+    """The residual section of a run's ``hyperparameters`` (see
+    :func:`residual_hyperparameters`), or None for a policy without a law. Fields the
+    document does not hold are left out (the law's own defaults apply); the values are
+    checked where the law is built (:class:`agents.residual.ResidualBase`).
+
+    Raises:
+        RunDirError: the section or its ``env`` is not an object.
+    """
+    section = residual_hyperparameters(doc.get("hyperparameters") or {})["residual"]
+    if section is None:
         return None
-    design = hp.get("residual_env") or {}
-    if not isinstance(design, dict):
+    if not isinstance(section, Mapping):
         raise RunDirError(
-            f"config.json: hyperparameters.residual_env must be an object, got {design!r}"
+            f"config.json: hyperparameters.residual must be an object or null, got {section!r}"
         )
-    return (
-        law,
-        hp.get("residual_scale", 1.0),
-        dict(design),
-        hp.get("residual_observe", "command"),
-        hp.get("residual_roughness", False),
-    )
+    design = section.get("env", {})
+    if not isinstance(design, Mapping):
+        raise RunDirError(
+            f"config.json: hyperparameters.residual.env must be an object, got {design!r}"
+        )
+    return {**section, "env": dict(design)}
 
 
 # --- RL Baselines3 Zoo runs ------------------------------------------------------------

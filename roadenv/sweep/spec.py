@@ -90,7 +90,9 @@ RUN_KEYS = (
     "baselines",
 )
 #: Preset fields that are not hyperparameters a spec may set by name.
-_NOT_HYPER = ("name", "timesteps", "n_envs", "normalize")
+_NOT_HYPER = ("name", "timesteps", "n_envs", "normalize", "residual")
+#: The table of the preset's residual section (``[train.residual]``; swept as ``residual.FIELD``).
+RESIDUAL = "residual"
 ASHA_KEYS = ("grace_period", "reduction_factor")
 AXIS_KEYS = ("low", "high", "log", "integer", "values")
 #: Env options that take a value or a list (a set or range to draw from).
@@ -119,6 +121,18 @@ def _hyperparameter_defaults() -> dict[str, dict[str, Any]]:
             if f.name not in _NOT_HYPER and f.default is not dataclasses.MISSING
         }
     return out
+
+
+def _residual_defaults() -> dict[str, Any]:
+    """Field -> default of the preset's residual section a spec may set (not its ``env``:
+    a table of env options; ``law`` has no default and is typed as a name)."""
+    from roadenv.training.presets import ResidualPreset
+
+    return {
+        f.name: "" if f.default is dataclasses.MISSING else f.default
+        for f in dataclasses.fields(ResidualPreset)
+        if f.name != "env"
+    }
 
 
 def _env_defaults() -> dict[str, Any]:
@@ -350,6 +364,9 @@ class SweepSpec:
             else:
                 values[key] = v
         where = f"{self.source}: {_label(point)}"
+        residual = dict(values.pop(RESIDUAL, {}))
+        for key in [k for k in values if k.startswith(f"{RESIDUAL}.")]:
+            residual[key.split(".", 1)[1]] = values.pop(key)
         run = {k: values.pop(k) for k in RUN_KEYS if k in values}
         if "baselines" in run:
             b = run["baselines"]
@@ -376,6 +393,8 @@ class SweepSpec:
                 cfg = dataclasses.replace(cfg, preset=dataclasses.replace(cfg.preset, **values))
             except (TypeError, ValueError) as exc:
                 raise SpecError(f"{where}: {exc}") from exc
+        if residual:
+            cfg = dataclasses.replace(cfg, preset=_with_residual(where, cfg.preset, residual))
         try:
             options = RunOptions(progress_bar=False, **run)
         except (TypeError, ValueError) as exc:
@@ -385,6 +404,24 @@ class SweepSpec:
     def to_json(self) -> str:
         """The spec document as JSON (what a Ray worker rebuilds the spec from)."""
         return json.dumps({"source": self.source, "document": self.document})
+
+
+def _with_residual(where: str, preset: Any, fields: Mapping[str, Any]) -> Any:
+    """``preset`` with ``fields`` over its residual section (a new section if it has none)."""
+    from roadenv.training.presets import ResidualPreset
+
+    try:
+        if preset.residual is None:
+            if "law" not in fields:
+                raise ValueError(
+                    f"preset {preset.name!r} has no residual law: set residual.law to add one"
+                )
+            section = ResidualPreset(**fields)
+        else:
+            section = dataclasses.replace(preset.residual, **fields)
+        return dataclasses.replace(preset, residual=section)
+    except (TypeError, ValueError) as exc:
+        raise SpecError(f"{where}: {exc}") from exc
 
 
 # --- parsing -------------------------------------------------------------------------
@@ -445,7 +482,17 @@ def _key_default(
         return 1, False
     if key in hyper:
         return hyper[key], False
-    valid = [*CONFIG_KEYS, *hyper, "env.OPTION", "env.reward.FIELD", "env.vehicle.FIELD"]
+    residual = _residual_defaults()
+    if key.startswith(f"{RESIDUAL}.") and key.split(".", 1)[1] in residual:
+        return residual[key.split(".", 1)[1]], False
+    valid = [
+        *CONFIG_KEYS,
+        *hyper,
+        *(f"{RESIDUAL}.{f}" for f in residual),
+        "env.OPTION",
+        "env.reward.FIELD",
+        "env.vehicle.FIELD",
+    ]
     raise SpecError(f"{src}: unknown key {key!r}; valid keys: {', '.join(valid)}")
 
 
@@ -601,10 +648,18 @@ def parse_spec(
                     except ValueError as exc:
                         raise SpecError(f"{src}: train.baselines: {exc}") from exc
             train[k] = names
+        elif k == RESIDUAL:
+            defaults = _residual_defaults()
+            if not isinstance(v, dict):
+                raise SpecError(f"{src}: [train.residual] must be a table of its fields")
+            _unknown(f"{src}: [train.residual]", list(v), list(defaults))
+            train[k] = {
+                f: _coerce(f"{src}: train.residual.{f}", x, defaults[f]) for f, x in v.items()
+            }
         elif k in hyper:
             train[k] = _coerce(f"{src}: train.{k}", v, hyper[k])
         else:
-            valid = [*CONFIG_KEYS, *RUN_KEYS, "env", *hyper]
+            valid = [*CONFIG_KEYS, *RUN_KEYS, "env", RESIDUAL, *hyper]
             raise SpecError(f"{src}: unknown key 'train.{k}'; valid keys: {', '.join(valid)}")
 
     def check_not_fixed(key: str, table: str) -> None:
@@ -616,6 +671,10 @@ def parse_spec(
                     return
                 node = node[p]
             raise SpecError(f"{src}: {key!r} is both set in [train.env] and swept in [{table}]")
+        if key.startswith(f"{RESIDUAL}.") and key.split(".", 1)[1] in train.get(RESIDUAL, {}):
+            raise SpecError(
+                f"{src}: {key!r} is both set in [train.residual] and swept in [{table}]"
+            )
         if key in train:
             raise SpecError(f"{src}: {key!r} is both set in [train] and swept in [{table}]")
 

@@ -26,8 +26,10 @@ from roadenv.training.config import (
 from roadenv.training.presets import (
     DEFAULT_PRESET,
     PRESETS,
+    BasePreset,
     NormalizePreset,
     PPOPreset,
+    ResidualPreset,
     SACPreset,
     get_preset,
 )
@@ -39,9 +41,11 @@ __all__ = [
     "PRESETS",
     "TRAIN_SEED_BASE",
     "VALIDATION_SEED",
+    "BasePreset",
     "CheckpointError",
     "NormalizePreset",
     "PPOPreset",
+    "ResidualPreset",
     "RunDirError",
     "RunOptions",
     "SACPreset",

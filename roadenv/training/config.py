@@ -31,9 +31,9 @@ from roadenv.envs.config import RewardWeights, RideConfig, make_config, merge_en
 from roadenv.rundir import ALGOS
 from roadenv.training.presets import (
     DEFAULT_PRESET,
-    RETIRED_HYPERPARAMETERS,
     Preset,
     get_preset,
+    legacy_hyperparameters,
     preset_defaults,
     preset_from_dict,
     preset_to_dict,
@@ -235,23 +235,26 @@ class TrainConfig:
 
     def digests(self, saved_keys: Iterable[str] | None = None) -> set[str]:
         """The digests a checkpoint of this config may carry: :meth:`digest`, and, for
-        a run saved before some hyperparameters existed (``saved_keys``: the ones its
-        ``config.json`` holds), the digest without the others while each has its
-        default, so such a run still resumes."""
+        a run whose ``config.json`` holds other hyperparameters (``saved_keys``: the ones
+        it holds), the digest of what it held, where the difference is no difference:
+        fields added since, at their defaults; the residual as flat ``residual_*``
+        fields and the retired fields at their inert values, as written before the
+        residual section (:func:`~roadenv.training.presets.legacy_hyperparameters`)."""
         out = {self.digest()}
         if saved_keys is None:
             return out
         keep = set(saved_keys)
         doc = self.to_dict()
-        hyper = doc["hyperparameters"]
         defaults = preset_defaults(type(self.preset))
-        later = [k for k in hyper if k not in keep]
-        if all(k in defaults and defaults[k] == hyper[k] for k in later):
-            for k in later:
-                del hyper[k]
-            # A run saved while a retired field existed holds it at its inert value.
-            hyper.update({k: v for k, v in RETIRED_HYPERPARAMETERS.items() if k in keep})
-            out.add(_digest(doc))
+        forms = (
+            (doc["hyperparameters"], defaults),
+            (legacy_hyperparameters(doc["hyperparameters"]), legacy_hyperparameters(defaults)),
+        )
+        for hyper, default in forms:
+            later = [k for k in hyper if k not in keep]
+            if all(k in default and default[k] == hyper[k] for k in later):
+                saved = {k: v for k, v in hyper.items() if k in keep}
+                out.add(_digest({**doc, "hyperparameters": saved}))
         return out
 
 

@@ -12,6 +12,7 @@ in ``models/`` were trained with (see ``docs/training.md`` for how they were tun
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -19,7 +20,7 @@ import torch.nn as nn
 
 from agents.residual import check_residual
 from roadenv._validation import check_choice, check_positive
-from roadenv.rundir import check_action_repeat
+from roadenv.rundir import LEGACY_RESIDUAL_FIELDS, check_action_repeat, residual_hyperparameters
 
 #: Activation functions a preset may name (a lookup table, not ``eval``).
 ACTIVATIONS: dict[str, type[nn.Module]] = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}
@@ -29,53 +30,23 @@ LR_SCHEDULES = ("constant", "linear")
 MODEL_CHECKPOINTS = ("final", "best")
 
 
-def _check_shared(preset: PPOPreset | SACPreset) -> None:
-    """The checks every preset shares (bad values raise ValueError naming the field)."""
-    for name in ("timesteps", "n_envs", "learning_rate", "batch_size"):
-        check_positive(name, getattr(preset, name))
-    check_choice("lr_schedule", preset.lr_schedule, LR_SCHEDULES)
-    check_choice("activation", preset.activation, ACTIVATIONS)
-    if isinstance(preset.frame_stack, bool) or not isinstance(preset.frame_stack, int):
-        raise ValueError(f"frame_stack must be an integer in [1, 64], got {preset.frame_stack!r}")
-    if not 1 <= preset.frame_stack <= 64:
-        raise ValueError(f"frame_stack must be an integer in [1, 64], got {preset.frame_stack!r}")
-    if not 0.0 < preset.gamma <= 1.0:
-        raise ValueError(f"gamma must be in (0, 1], got {preset.gamma!r}")
-    check_action_repeat(preset.action_repeat, preset.frame_stack)
-    check_residual(preset.residual, preset.residual_scale, preset.residual_observe)
-    if not isinstance(preset.residual_baseline, bool):
-        raise ValueError(
-            f"residual_baseline must be true or false, got {preset.residual_baseline!r}"
-        )
-    if preset.residual_baseline and preset.residual is None:
-        raise ValueError("residual_baseline needs a residual law (residual=None has no law)")
-    if not isinstance(preset.residual_roughness, bool):
-        raise ValueError(
-            f"residual_roughness must be true or false, got {preset.residual_roughness!r}"
-        )
-    if preset.residual_roughness and preset.residual is None:
-        raise ValueError("residual_roughness needs a residual law (residual=None has no law)")
-    if not isinstance(preset.residual_env, dict):
-        raise ValueError(
-            f"residual_env must be a dict of RoadRide-v0 options, got {preset.residual_env!r}"
-        )
-    check_choice("model_checkpoint", preset.model_checkpoint, MODEL_CHECKPOINTS)
-    freq = preset.eval_freq
-    if isinstance(freq, bool) or not isinstance(freq, int) or freq < 0:
-        raise ValueError(f"eval_freq must be an integer >= 0, got {freq!r}")
-    if preset.model_checkpoint == "best" and freq == 0:
-        raise ValueError(
-            "model_checkpoint 'best' needs eval_freq > 0 (the validation that picks it)"
-        )
-
-
-def _linear(initial: float) -> Any:
+def _linear(initial: float) -> Callable[[float], float]:
     def schedule(progress_remaining: float) -> float:
         # SB3 updates the progress after each rollout, so the last PPO update of a
         # budget that is not a whole number of rollouts sees it slightly below zero.
         return max(progress_remaining, 0.0) * initial
 
     return schedule
+
+
+def _check_flag(name: str, value: Any) -> None:
+    if not isinstance(value, bool):
+        raise ValueError(f"{name} must be true or false, got {value!r}")
+
+
+def _check_options(name: str, value: Any) -> None:
+    if not isinstance(value, dict):
+        raise ValueError(f"{name} must be a dict of RoadRide-v0 options, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -89,28 +60,54 @@ class NormalizePreset:
 
 
 @dataclass(frozen=True)
-class PPOPreset:
-    """PPO hyperparameters (SB3 names), the default budget and the number of envs."""
+class ResidualPreset:
+    """A residual policy (:mod:`agents.residual`): the network corrects a classical law.
+
+    The damper command is ``clip(a_law + scale * clip(r, -1, 1), -1, 1)``, ``a_law``
+    the law's command and ``r`` the network's output. Bad values raise ValueError
+    naming the field (``residual.scale``, ...).
+    """
+
+    law: str  # registry name of the law (agents.AGENTS), e.g. "preview_lqr_kf"
+    scale: float = 1.0  # the correction's reach in action units, in (0, 2]
+    # What the law is designed for: the run's env options with these over them.
+    env: dict[str, Any] = dataclasses.field(default_factory=dict)
+    # What the network sees besides the observation: the law's command (command), also
+    # its Kalman estimate (estimate), or also the command's change (change).
+    observe: str = "command"
+    # Train on the reward minus the law's reward on the same road (an input-driven
+    # baseline: roadenv.training.baseline); evaluation keeps the true reward.
+    baseline: bool = False
+    # The network also sees the road's roughness from the preview (agents.residual's
+    # ROUGHNESS_CHANNEL): what tells the classes apart where they are drawn.
+    roughness: bool = False
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.law, str):
+            raise ValueError(f"residual.law must be a law name, got {self.law!r}")
+        check_residual(self.law, self.scale, self.observe)
+        _check_options("residual.env", self.env)
+        _check_flag("residual.baseline", self.baseline)
+        _check_flag("residual.roughness", self.roughness)
+
+
+@dataclass(frozen=True)
+class BasePreset:
+    """What every algorithm's preset holds: the budget, the envs, the network, the
+    observation and the recipe's residual and model. Bad values raise ValueError naming
+    the field. A subclass names its algorithm (:attr:`algo`), adds the algorithm's own
+    hyperparameters and builds its SB3 keyword arguments (:meth:`sb3_kwargs`)."""
 
     name: str
-    timesteps: int  # default training budget (env steps over all envs)
+    timesteps: int  # default training budget (policy steps over all envs)
     n_envs: int  # parallel episodes in the native SB3 VecEnv
     learning_rate: float = 3e-4
     lr_schedule: str = "constant"  # constant | linear (decays to 0 at the end of the budget)
-    n_steps: int = 256  # rollout length per env; a rollout is n_steps * n_envs steps
-    batch_size: int = 1024  # minibatch size
-    n_epochs: int = 10
-    gamma: float = 0.99  # discount per control step (100 Hz: horizon ~1 s); VecNormalize uses it
-    gae_lambda: float = 0.95
-    clip_range: float = 0.2
-    ent_coef: float = 0.0
-    vf_coef: float = 0.5
-    max_grad_norm: float = 0.5
-    target_kl: float | None = None
-    net_arch: tuple[int, ...] = (64, 64)  # hidden layers of the policy and of the value net
-    activation: str = "tanh"  # one of ACTIVATIONS
+    batch_size: int = 256  # minibatch size
+    gamma: float = 0.99  # discount per decision (100 Hz: horizon ~1 s); VecNormalize uses it
+    net_arch: tuple[int, ...] = (256, 256)  # hidden layers of every network
+    activation: str = "relu"  # one of ACTIVATIONS
     log_std_init: float = 0.0  # initial log std of the Gaussian policy
-    ortho_init: bool = True
     use_sde: bool = False  # generalised state-dependent exploration
     sde_sample_freq: int = -1
     normalize: NormalizePreset = NormalizePreset()
@@ -126,22 +123,8 @@ class PPOPreset:
     # RoadRide-v0 options of the recipe (observation, reward weights): a run's env
     # options are these with the explicit ones over them (:func:`roadenv.envs.config.merge_env_kwargs`).
     env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    # Residual policy (agents.residual): the network corrects this classical law's
-    # command by up to +-residual_scale; the law is designed for the run's env options
-    # with residual_env over them. None: the network commands the dampers alone.
-    residual: str | None = None
-    residual_scale: float = 1.0
-    residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    # What the network sees besides the observation: the law's command (command), also
-    # its Kalman estimate (estimate), or also the command's change (change).
-    residual_observe: str = "command"
-    # Train on the reward minus the residual's law's reward on the same road (an
-    # input-driven baseline: roadenv.training.baseline); evaluation keeps the true reward.
-    residual_baseline: bool = False
-    # The network also sees the road's roughness from the preview (agents.residual's
-    # ROUGHNESS_CHANNEL): what tells the classes apart where they are drawn.
-    residual_roughness: bool = False
-
+    # The classical law the network corrects; None: the network commands the dampers alone.
+    residual: ResidualPreset | None = None
     # The recipe's model: "final" (the run's model.zip) or "best", the run's
     # validation-best checkpoint best/ (picked on the validation roads), which the
     # final evaluation then evaluates. eval_freq: the recipe's validation period in
@@ -151,19 +134,75 @@ class PPOPreset:
 
     @property
     def algo(self) -> str:
+        """The algorithm's name (:data:`roadenv.rundir.ALGOS`)."""
+        raise NotImplementedError
+
+    def __post_init__(self) -> None:
+        for name in ("timesteps", "n_envs", "learning_rate", "batch_size"):
+            check_positive(name, getattr(self, name))
+        check_choice("lr_schedule", self.lr_schedule, LR_SCHEDULES)
+        check_choice("activation", self.activation, ACTIVATIONS)
+        if (
+            isinstance(self.frame_stack, bool)
+            or not isinstance(self.frame_stack, int)
+            or not 1 <= self.frame_stack <= 64
+        ):
+            raise ValueError(f"frame_stack must be an integer in [1, 64], got {self.frame_stack!r}")
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in (0, 1], got {self.gamma!r}")
+        check_action_repeat(self.action_repeat, self.frame_stack)
+        _check_options("env", self.env)
+        if self.residual is not None and not isinstance(self.residual, ResidualPreset):
+            raise ValueError(f"residual must be a ResidualPreset or None, got {self.residual!r}")
+        check_choice("model_checkpoint", self.model_checkpoint, MODEL_CHECKPOINTS)
+        freq = self.eval_freq
+        if isinstance(freq, bool) or not isinstance(freq, int) or freq < 0:
+            raise ValueError(f"eval_freq must be an integer >= 0, got {freq!r}")
+        if self.model_checkpoint == "best" and freq == 0:
+            raise ValueError(
+                "model_checkpoint 'best' needs eval_freq > 0 (the validation that picks it)"
+            )
+
+    def schedule(self) -> float | Callable[[float], float]:
+        """SB3's ``learning_rate``: the rate, or its linear decay over the budget."""
+        if self.lr_schedule == "linear":
+            return _linear(self.learning_rate)
+        return self.learning_rate
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of the algorithm's SB3 class (without env, seed, device)."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class PPOPreset(BasePreset):
+    """PPO hyperparameters (SB3 names), the default budget and the number of envs."""
+
+    batch_size: int = 1024
+    net_arch: tuple[int, ...] = (64, 64)  # the policy's and the value net's
+    activation: str = "tanh"
+    n_steps: int = 256  # rollout length per env; a rollout is n_steps * n_envs steps
+    n_epochs: int = 10
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    target_kl: float | None = None
+    ortho_init: bool = True
+
+    @property
+    def algo(self) -> str:
         return "ppo"
 
     def __post_init__(self) -> None:
-        _check_shared(self)
+        super().__post_init__()
         check_positive("n_steps", self.n_steps)
 
     def sb3_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``stable_baselines3.PPO`` (without env, seed, device)."""
-        lr: Any = self.learning_rate
-        if self.lr_schedule == "linear":
-            lr = _linear(self.learning_rate)
         return {
-            "learning_rate": lr,
+            "learning_rate": self.schedule(),
             "n_steps": self.n_steps,
             "batch_size": self.batch_size,
             "n_epochs": self.n_epochs,
@@ -186,72 +225,39 @@ class PPOPreset:
 
 
 @dataclass(frozen=True)
-class SACPreset:
+class SACPreset(BasePreset):
     """SAC hyperparameters (SB3 names), the default budget and the number of envs.
 
     With ``n_envs`` envs, one ``train_freq`` step collects ``n_envs`` transitions, so
     the ratio of gradient steps to env steps is ``gradient_steps / (train_freq * n_envs)``.
     """
 
-    name: str
-    timesteps: int
-    n_envs: int
-    learning_rate: float = 3e-4
-    lr_schedule: str = "constant"
+    log_std_init: float = -3.0  # only with use_sde
     buffer_size: int = 1_000_000
     learning_starts: int = 5_000  # env steps of random actions before training starts
-    batch_size: int = 256
     tau: float = 0.005
-    gamma: float = 0.99
     train_freq: int = 1  # in steps of the VecEnv (each one n_envs transitions)
     gradient_steps: int = 1
     ent_coef: str | float = "auto"  # "auto", "auto_0.1" or a number
     target_entropy: str | float = "auto"
-    net_arch: tuple[int, ...] = (256, 256)  # actor and both critics
-    activation: str = "relu"
-    log_std_init: float = -3.0  # only with use_sde
-    use_sde: bool = False
-    sde_sample_freq: int = -1
-    normalize: NormalizePreset = NormalizePreset()
-    # The policy sees its last frame_stack (normalised) observations, oldest first
-    # (SB3 VecFrameStack; a fresh episode starts from zeros); 1 = no history.
-    frame_stack: int = 1
-    # The network acts every action_repeat control steps and its action is held in
-    # between (a residual's law still acts at every step); SB3 then counts decisions:
-    # timesteps, n_steps, eval and checkpoint periods are in decisions of
-    # action_repeat env steps each, and gamma is per decision
-    # (roadenv.training.repeat).
-    action_repeat: int = 1
-    # RoadRide-v0 options of the recipe (observation, reward weights): a run's env
-    # options are these with the explicit ones over them (:func:`roadenv.envs.config.merge_env_kwargs`).
-    env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    # Residual policy (agents.residual): the network corrects this classical law's
-    # command by up to +-residual_scale; the law is designed for the run's env options
-    # with residual_env over them. None: the network commands the dampers alone.
-    residual: str | None = None
-    residual_scale: float = 1.0
-    residual_env: dict[str, Any] = dataclasses.field(default_factory=dict)
-    residual_observe: str = "command"  # as PPOPreset.residual_observe
-    residual_baseline: bool = False  # as PPOPreset.residual_baseline
-    residual_roughness: bool = False  # as PPOPreset.residual_roughness
     # n-step returns (SB3's NStepReplayBuffer): the critic's target sums n discounted
     # rewards before it bootstraps, so a cost that comes some steps after the action
     # reaches the critic sooner; 1 = the one-step target.
     n_step: int = 1
-    model_checkpoint: str = "final"  # as PPOPreset.model_checkpoint
-    eval_freq: int = 0  # as PPOPreset.eval_freq
 
     @property
     def algo(self) -> str:
         return "sac"
 
     def __post_init__(self) -> None:
-        _check_shared(self)
+        super().__post_init__()
         check_positive("buffer_size", self.buffer_size)
         check_positive("train_freq", self.train_freq)
-        if isinstance(self.n_step, bool) or not isinstance(self.n_step, int):
-            raise ValueError(f"n_step must be an integer in [1, 1000], got {self.n_step!r}")
-        if not 1 <= self.n_step <= 1000:
+        if (
+            isinstance(self.n_step, bool)
+            or not isinstance(self.n_step, int)
+            or not 1 <= self.n_step <= 1000
+        ):
             raise ValueError(f"n_step must be an integer in [1, 1000], got {self.n_step!r}")
         if isinstance(self.ent_coef, str) and not self.ent_coef.startswith("auto"):
             raise ValueError(
@@ -260,9 +266,6 @@ class SACPreset:
 
     def sb3_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``stable_baselines3.SAC`` (without env, seed, device)."""
-        lr: Any = self.learning_rate
-        if self.lr_schedule == "linear":
-            lr = _linear(self.learning_rate)
         policy_kwargs: dict[str, Any] = {
             "net_arch": list(self.net_arch),
             "activation_fn": ACTIVATIONS[self.activation],
@@ -278,7 +281,7 @@ class SACPreset:
                 "replay_buffer_kwargs": {"n_steps": self.n_step, "gamma": self.gamma},
             }
         return {
-            "learning_rate": lr,
+            "learning_rate": self.schedule(),
             "buffer_size": self.buffer_size,
             "learning_starts": self.learning_starts,
             "batch_size": self.batch_size,
@@ -363,16 +366,18 @@ REALISTIC_ENV: dict[str, Any] = {
 }
 
 
-def _realistic_residual(**extra: Any) -> dict[str, Any]:
-    """The default recipes' observation and law: REALISTIC_ENV, and a residual that
-    corrects preview_lqr_kf (the classical law with the same information) by up to
-    +-0.5; ``extra`` sets more preset fields (a fresh env dict for each preset)."""
-    return {
-        "residual": "preview_lqr_kf",
-        "residual_scale": 0.5,
-        "env": dict(REALISTIC_ENV),
-        **extra,
-    }
+#: The default recipes' residual: the network corrects preview_lqr_kf (the classical
+#: law with the same information) by up to +-0.5, seeing the law's command.
+REALISTIC_RESIDUAL = ResidualPreset(law="preview_lqr_kf", scale=0.5)
+#: ... also seeing the command's change, and learning on the reward minus the law's own
+#: on the same roads (roadenv.training.baseline).
+_BASELINE_CHANGE = dataclasses.replace(REALISTIC_RESIDUAL, observe="change", baseline=True)
+
+
+def _realistic(residual: ResidualPreset = REALISTIC_RESIDUAL) -> dict[str, Any]:
+    """The preset fields of a recipe on REALISTIC_ENV (a fresh env dict for each preset)
+    whose network corrects ``residual``."""
+    return {"residual": residual, "env": dict(REALISTIC_ENV)}
 
 
 _PPO_FULL = PPOPreset(
@@ -404,7 +409,7 @@ _PPO_DEFAULT = dataclasses.replace(
     gae_lambda=0.98**2,
     # The network also sees the law's command change, and learns on the reward
     # minus the law's own on the same roads (roadenv.training.baseline).
-    **_realistic_residual(residual_observe="change", residual_baseline=True),
+    **_realistic(_BASELINE_CHANGE),
 )
 
 _PRESET_LIST: tuple[Preset, ...] = (
@@ -428,8 +433,9 @@ _PRESET_LIST: tuple[Preset, ...] = (
         action_repeat=1,
         gamma=0.99,
         gae_lambda=0.98,
-        residual_env={"road_class": "C", "payload_kg": 0.0},
-        residual_roughness=True,
+        residual=dataclasses.replace(
+            _BASELINE_CHANGE, env={"road_class": "C", "payload_kg": 0.0}, roughness=True
+        ),
         net_arch=(256, 256),
         env={
             **REALISTIC_ENV,
@@ -444,7 +450,7 @@ _PRESET_LIST: tuple[Preset, ...] = (
     PPOPreset(name="ppo-fast", timesteps=200_000, n_envs=16, log_std_init=-1.0),
     # ppo-default's observation and law on SAC, as the first residual recipe (the law's
     # command only, no baseline), with which its seeds were measured: about 10 minutes.
-    dataclasses.replace(_SAC_FULL, name="sac-default", **_realistic_residual()),
+    dataclasses.replace(_SAC_FULL, name="sac-default", **_realistic()),
     # The off-policy recipe measured over seeds against the law (docs/training.md):
     # residual SAC with ppo-default's baseline and change, 30-step returns and a
     # learning rate of 1e-4 (at 3e-4 it drifts from its law after 40 k to 60 k steps,
@@ -459,17 +465,17 @@ _PRESET_LIST: tuple[Preset, ...] = (
         n_step=30,
         model_checkpoint="best",
         eval_freq=10_000,
-        **_realistic_residual(residual_observe="change", residual_baseline=True),
+        **_realistic(_BASELINE_CHANGE),
     ),
     _SAC_FULL,
     SACPreset(
         name="sac-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
-    TQCPreset(name="tqc-default", timesteps=100_000, n_envs=4, **_realistic_residual()),
+    TQCPreset(name="tqc-default", timesteps=100_000, n_envs=4, **_realistic()),
     TQCPreset(
         name="tqc-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
-    CrossQPreset(name="crossq-default", timesteps=100_000, n_envs=4, **_realistic_residual()),
+    CrossQPreset(name="crossq-default", timesteps=100_000, n_envs=4, **_realistic()),
     CrossQPreset(
         name="crossq-fast", timesteps=20_000, n_envs=4, learning_starts=2_000, net_arch=(64, 64)
     ),
@@ -504,9 +510,10 @@ def preset_to_dict(preset: Preset) -> dict[str, Any]:
     return {k: _plain(v) for k, v in dataclasses.asdict(preset).items()}
 
 
-def preset_defaults(cls: type[Preset]) -> dict[str, Any]:
-    """The defaults of a preset class's fields, as :func:`preset_to_dict` writes them
-    (fields without a default, such as ``name``, are left out)."""
+def preset_defaults(cls: type[Any]) -> dict[str, Any]:
+    """The defaults of a preset class's (or a section's) fields, as
+    :func:`preset_to_dict` writes them (fields without a default, such as ``name``, are
+    left out)."""
     out: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         if f.default is not dataclasses.MISSING:
@@ -521,8 +528,36 @@ def preset_defaults(cls: type[Preset]) -> dict[str, Any]:
     return out
 
 
-def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
-    """Rebuild a preset from :func:`preset_to_dict` output (as saved in ``config.json``).
+def legacy_hyperparameters(hyper: Mapping[str, Any]) -> dict[str, Any]:
+    """:func:`preset_to_dict` output (or :func:`preset_defaults`) as ``config.json`` held
+    it before the residual section, while the retired fields existed (at their inert
+    values): the form the checkpoints of such a run carry the digest of."""
+    out = dict(hyper)
+    section = out.get("residual")
+    fields = preset_defaults(ResidualPreset) if section is None else dict(section)
+    out["residual"] = None if section is None else fields["law"]
+    out.update({key: fields[name] for key, name in LEGACY_RESIDUAL_FIELDS.items()})
+    out.update(RETIRED_HYPERPARAMETERS)
+    return out
+
+
+def _section(cls: type[Any], name: str, value: Any) -> Any:
+    """The nested section ``name`` (``normalize``, ``residual``) of a saved preset."""
+    if not isinstance(value, Mapping):
+        raise ValueError(f"hyperparameter {name!r} must be an object, got {value!r}")
+    valid = [f.name for f in dataclasses.fields(cls)]
+    bad = sorted(set(value) - set(valid))
+    if bad:
+        raise ValueError(f"unknown {name} field(s) {', '.join(bad)}; valid: {', '.join(valid)}")
+    try:
+        return cls(**value)
+    except TypeError as exc:  # a missing field
+        raise ValueError(f"{name}: {exc}") from exc
+
+
+def preset_from_dict(algo: str, values: Mapping[str, Any]) -> Preset:
+    """Rebuild a preset from :func:`preset_to_dict` output (as saved in ``config.json``,
+    also in the form before the residual section: :func:`roadenv.rundir.residual_hyperparameters`).
 
     Raises:
         ValueError: unknown algorithm, unknown or missing field, or a bad value.
@@ -536,7 +571,7 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
     if algo not in classes:
         raise ValueError(f"algo must be one of {', '.join(classes)}, got {algo!r}")
     cls = classes[algo]
-    kw = dict(values)
+    kw = residual_hyperparameters(values)
     for key, inert in RETIRED_HYPERPARAMETERS.items():
         if key in kw and kw.pop(key) != inert:
             raise ValueError(
@@ -550,22 +585,14 @@ def preset_from_dict(algo: str, values: dict[str, Any]) -> Preset:
         raise ValueError(f"unknown {algo} hyperparameter(s) {', '.join(unknown)}")
     if "net_arch" in kw:
         kw["net_arch"] = tuple(int(x) for x in kw["net_arch"])
-    if "residual_env" in kw and not isinstance(kw["residual_env"], dict):
-        raise ValueError(
-            f"hyperparameter 'residual_env' must be an object of RoadRide-v0 options, "
-            f"got {kw['residual_env']!r}"
-        )
     if "env" in kw and not isinstance(kw["env"], dict):
         raise ValueError(
             f"hyperparameter 'env' must be an object of RoadRide-v0 options, got {kw['env']!r}"
         )
     if "normalize" in kw:
-        norm = dict(kw["normalize"])
-        norm_names = {f.name for f in dataclasses.fields(NormalizePreset)}
-        bad = sorted(set(norm) - norm_names)
-        if bad:
-            raise ValueError(f"unknown normalize field(s) {', '.join(bad)}")
-        kw["normalize"] = NormalizePreset(**norm)
+        kw["normalize"] = _section(NormalizePreset, "normalize", kw["normalize"])
+    if kw.get("residual") is not None:
+        kw["residual"] = _section(ResidualPreset, "residual", kw["residual"])
     try:
         return cls(**kw)
     except TypeError as exc:

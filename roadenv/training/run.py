@@ -122,7 +122,7 @@ def setup_torch(seed: int | None = None) -> None:
 def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None = None) -> Any:
     """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states;
     a residual recipe's law wraps it first (:class:`ResidualVecEnv`), and with
-    ``residual_baseline`` the law's reward on the same roads is taken off the monitored
+    ``residual.baseline`` the law's reward on the same roads is taken off the monitored
     reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`); with
     ``action_repeat`` above 1 each step of the result is that many of the env's
     (:class:`~roadenv.training.repeat.ActionRepeatVecEnv`)."""
@@ -148,7 +148,8 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
 
         venv = ResidualVecEnv(venv, base)
     venv = VecMonitor(venv)
-    if base is not None and config.preset.residual_baseline:
+    residual = config.preset.residual
+    if base is not None and residual is not None and residual.baseline:
         from roadenv.training.baseline import LawBaselineVecEnv
 
         venv = LawBaselineVecEnv(venv, base)

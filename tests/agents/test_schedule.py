@@ -241,7 +241,7 @@ def test_a_residual_can_see_the_roads_roughness_from_the_preview() -> None:
     assert rough("D") - rough("B") > 0.8
     assert ROUGHNESS_CHANNEL not in ResidualBase("preview_lqr_kf", make_config(**DRAWN)).extra_names
     no_preview = {**DRAWN, "preview_points": 1, "preview_rear": False}
-    with pytest.raises(ValueError, match=r"residual_roughness needs .*preview_points >= 2"):
+    with pytest.raises(ValueError, match=r"residual.roughness needs .*preview_points >= 2"):
         ResidualBase("preview_lqr_kf", make_config(**no_preview), roughness=True)
-    with pytest.raises(ValueError, match="residual_roughness must be true or false"):
+    with pytest.raises(ValueError, match="residual.roughness must be true or false"):
         ResidualBase("preview_lqr_kf", make_config(**DRAWN), roughness=1)  # type: ignore[arg-type]

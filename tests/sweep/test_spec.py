@@ -64,6 +64,28 @@ def test_build_applies_swept_and_fixed_options() -> None:
     assert opts.eval_freq == 1024 and opts.eval_episodes == 3 and not opts.progress_bar
 
 
+def test_the_presets_residual_is_set_in_its_table_and_swept_by_its_fields() -> None:
+    from roadenv.training.presets import ResidualPreset, get_preset
+
+    spec = parse_spec(
+        _doc(
+            train={"preset": "ppo-default", "eval_episodes": 2, "residual": {"observe": "command"}},
+            grid={"residual.scale": [0.25, 1.0]},
+        )
+    )
+    default = get_preset("ppo-default").residual
+    assert default is not None
+    built = [spec.build(p, seed=0)[0].preset.residual for p in spec.points()]
+    assert built == [
+        ResidualPreset(default.law, scale, observe="command", baseline=default.baseline)
+        for scale in (0.25, 1.0)
+    ]
+    # A preset without a law gets one from the table.
+    spec = parse_spec(_doc(train={"preset": "ppo-fast", "residual": {"law": "skyhook"}}))
+    cfg, _ = spec.build({}, seed=0)
+    assert cfg.preset.residual == ResidualPreset("skyhook")
+
+
 def test_random_search_is_seeded_and_inside_the_bounds() -> None:
     doc = _doc(
         search="random",
@@ -186,6 +208,26 @@ def test_seeds_only_sweep_has_one_configuration() -> None:
                 "grid": {"env.reward.tyre": [0.6]},
             },
             r"both set in \[train.env\] and swept",
+        ),
+        ({"grid": {"residual.scale": [0.5]}}, "'ppo-fast' has no residual law: set residual.law"),
+        (
+            {"grid": {"residual.scal": [0.5]}},
+            "unknown key 'residual.scal'; valid keys: .*residual.scale",
+        ),
+        (
+            {"train": {"preset": "ppo-default", "eval_episodes": 2, "residual": {"lag": 1}}},
+            r"\[train.residual\]: unknown key 'lag'",
+        ),
+        (
+            {
+                "train": {"preset": "ppo-default", "residual": {"scale": 0.5}},
+                "grid": {"residual.scale": [1.0]},
+            },
+            r"both set in \[train.residual\] and swept",
+        ),
+        (
+            {"grid": {"residual.scale": [0.5, 3.0]}, "train": {"preset": "ppo-default"}},
+            r"residual.scale must be in \(0, 2\]",
         ),
     ],
 )

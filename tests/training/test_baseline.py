@@ -18,7 +18,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 from agents.residual import ResidualBase
 from roadenv import make_sb3_vec_env
 from roadenv.training.baseline import LawBaselineVecEnv
-from roadenv.training.presets import get_preset
+from roadenv.training.presets import ResidualPreset, get_preset
 from roadenv.training.residual import ResidualVecEnv
 
 # Short episodes, so that the tests cross episode ends (autoreset, new roads) quickly.
@@ -96,10 +96,10 @@ def test_the_monitor_logs_the_true_reward() -> None:
 
 def test_bad_specs_are_refused() -> None:
     fast = get_preset("ppo-fast")
-    with pytest.raises(ValueError, match="residual_baseline needs a residual law"):
-        dataclasses.replace(fast, residual=None, residual_baseline=True)
-    with pytest.raises(ValueError, match="residual_baseline must be true or false"):
-        dataclasses.replace(fast, residual=LAW, residual_baseline="yes")
+    with pytest.raises(ValueError, match="residual must be a ResidualPreset or None"):
+        dataclasses.replace(fast, residual=LAW)
+    with pytest.raises(ValueError, match="residual.baseline must be true or false"):
+        ResidualPreset(LAW, baseline="yes")  # type: ignore[arg-type]
     inner, base = _law_env(1, seed=0)
     foreign = DummyVecEnv([lambda: __import__("gymnasium").make("RoadRide-v0", **SHORT)])
     with pytest.raises(TypeError, match="needs the native RoadRide-v0 SB3 VecEnv"):
@@ -118,10 +118,7 @@ def test_a_baseline_run_trains_logs_true_rewards_and_resumes(tmp_path) -> None:
     preset = dataclasses.replace(
         get_preset("ppo-fast"),
         name="ppo-baseline-test",
-        residual=LAW,
-        residual_scale=0.5,
-        residual_observe="change",
-        residual_baseline=True,
+        residual=ResidualPreset(LAW, 0.5, observe="change", baseline=True),
         env=SHORT,
     )
     cfg = make_train_config("ppo", "ppo-fast", timesteps=1024, n_envs=4)

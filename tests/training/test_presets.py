@@ -3,10 +3,26 @@
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import pytest
 
-from roadenv.training.presets import PRESETS, get_preset, preset_from_dict, preset_to_dict
+from roadenv.training.presets import (
+    PRESETS,
+    ResidualPreset,
+    get_preset,
+    legacy_hyperparameters,
+    preset_from_dict,
+    preset_to_dict,
+)
+
+ROOT = Path(__file__).resolve().parents[2]
+#: Every run directory's config.json in the repository (models/, results/), old and new.
+SAVED_CONFIGS = sorted(
+    p.relative_to(ROOT).as_posix()
+    for p in (*ROOT.glob("models/**/config.json"), *ROOT.glob("results/**/config.json"))
+)
 
 
 @pytest.mark.parametrize("name", list(PRESETS))
@@ -29,7 +45,7 @@ def test_a_linear_schedule_decays_the_learning_rate_to_zero() -> None:
 
 
 def test_a_run_saved_before_a_new_field_keeps_its_digest() -> None:
-    """A config.json written before a hyperparameter existed (here residual_baseline)
+    """A config.json written before a hyperparameter existed (here action_repeat)
     resumes: its digest is one of the config's digests while the field has its
     default, and not once the field is set away from it."""
     import dataclasses
@@ -40,7 +56,7 @@ def test_a_run_saved_before_a_new_field_keeps_its_digest() -> None:
 
     cfg = make_train_config("ppo", "ppo-fast", timesteps=1024, n_envs=4)
     doc = cfg.to_dict()
-    del doc["hyperparameters"]["residual_baseline"]
+    del doc["hyperparameters"]["action_repeat"]
     old = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
     saved_keys = list(doc["hyperparameters"])
     assert old != cfg.digest()
@@ -48,7 +64,7 @@ def test_a_run_saved_before_a_new_field_keeps_its_digest() -> None:
     assert cfg.digests(saved_keys) == {cfg.digest(), old}
     changed = dataclasses.replace(
         cfg,
-        preset=dataclasses.replace(cfg.preset, residual="skyhook", residual_baseline=True),
+        preset=dataclasses.replace(cfg.preset, action_repeat=2),
     )
     assert old not in changed.digests(saved_keys)
     assert changed.digests(saved_keys) == {changed.digest()}
@@ -80,7 +96,8 @@ def test_a_retired_field_reads_at_its_inert_value_only() -> None:
 
     cfg = make_train_config("sac", "sac-fast", timesteps=1024)
     doc = cfg.to_dict()
-    doc["hyperparameters"].update(actor_lr_ratio=1.0, residual_penalty=0.0)
+    doc["hyperparameters"] = legacy_hyperparameters(doc["hyperparameters"])
+    assert doc["hyperparameters"]["actor_lr_ratio"] == 1.0
     old = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
     back = train_config_from_document(doc, "config.json")
     assert back == cfg
@@ -101,8 +118,7 @@ def test_sac_n30_is_the_recipe_of_its_seeds() -> None:
         1e-4,
         30,
     )
-    assert p.residual == "preview_lqr_kf" and p.residual_scale == 0.5
-    assert p.residual_baseline and p.residual_observe == "change"
+    assert p.residual == ResidualPreset("preview_lqr_kf", 0.5, observe="change", baseline=True)
     assert (p.model_checkpoint, p.eval_freq) == ("best", 10_000)
     assert p.gamma == 0.99 and p.ent_coef == "auto"
 
@@ -115,3 +131,23 @@ def test_a_bad_model_checkpoint_is_refused() -> None:
         dataclasses.replace(base, model_checkpoint="best")
     with pytest.raises(ValueError, match="eval_freq must be an integer >= 0"):
         dataclasses.replace(get_preset("ppo-default"), eval_freq=-1)
+
+
+@pytest.mark.parametrize("path", SAVED_CONFIGS)
+def test_every_saved_run_config_reads_and_its_digest_resumes(path: str) -> None:
+    """Every config.json in the repository, whichever layout wrote it (the residual as
+    flat residual_* fields or as one section), rebuilds its TrainConfig, and the digest
+    it recorded is one its checkpoints may carry (so the run would resume). The trials
+    of experiments/sac_drift_knobs are refused for their retired fields."""
+    from roadenv.training.config import train_config_from_document
+
+    doc = json.loads((ROOT / path).read_text())
+    hyper = doc["hyperparameters"]
+    if hyper.get("actor_lr_ratio", 1.0) != 1.0 or hyper.get("residual_penalty", 0.0) != 0.0:
+        with pytest.raises(ValueError, match="the field left the presets"):
+            train_config_from_document(doc, path)
+        return
+    cfg = train_config_from_document(doc, path)
+    budgets = (cfg.timesteps, *doc.get("budget_history", []))
+    accepted = {d for t in budgets for d in dataclasses.replace(cfg, timesteps=t).digests(hyper)}
+    assert doc["config_digest"] in accepted

@@ -20,7 +20,12 @@ from agents.policy import PolicyState, SB3Policy
 from roadenv import make_sb3_vec_env
 from roadenv.rundir import RunDirError, action_repeat_of
 from roadenv.training import RunOptions, make_train_config, train
-from roadenv.training.presets import get_preset, preset_from_dict, preset_to_dict
+from roadenv.training.presets import (
+    ResidualPreset,
+    get_preset,
+    preset_from_dict,
+    preset_to_dict,
+)
 from roadenv.training.repeat import ActionRepeatVecEnv
 
 PREVIEW = {"preview_points": 4, "preview_distance": 1.0, "preview_rear": True}
@@ -92,7 +97,7 @@ def test_the_field_round_trips_and_old_runs_read_as_one() -> None:
 
 
 def _config(algo: str, k: int, residual: bool):  # type: ignore[no-untyped-def]
-    extra = {"residual": "preview_lqr_kf", "residual_scale": 0.5} if residual else {}
+    extra = {"residual": ResidualPreset("preview_lqr_kf", 0.5)} if residual else {}
     preset = dataclasses.replace(
         get_preset(f"{algo}-fast"), name="repeat-test", action_repeat=k, env=dict(SHORT), **extra
     )

@@ -21,7 +21,7 @@ from agents.schedule import ScheduledLaw
 from roadenv import make_sb3_vec_env
 from roadenv.envs.config import make_config
 from roadenv.training import RunOptions, make_train_config, train
-from roadenv.training.presets import get_preset, preset_from_dict
+from roadenv.training.presets import ResidualPreset, get_preset, preset_from_dict
 from roadenv.training.residual import ResidualVecEnv
 
 PREVIEW = {"preview_points": 4, "preview_distance": 1.0, "preview_rear": True}
@@ -42,18 +42,18 @@ def test_combine_is_the_clipped_sum() -> None:
 @pytest.mark.parametrize(
     ("law", "scale", "match"),
     [
-        ("skyhok", 1.0, "residual: unknown agent"),
-        (3, 1.0, "residual must be a law name"),
-        ("skyhook", 0.0, r"residual_scale must be in \(0, 2\]"),
-        ("skyhook", 2.5, r"residual_scale must be in \(0, 2\]"),
-        ("skyhook", True, "residual_scale must be a number"),
+        ("skyhok", 1.0, "residual.law: unknown agent"),
+        (3, 1.0, "residual.law must be a law name"),
+        ("skyhook", 0.0, r"residual.scale must be in \(0, 2\]"),
+        ("skyhook", 2.5, r"residual.scale must be in \(0, 2\]"),
+        ("skyhook", True, "residual.scale must be a number"),
     ],
 )
 def test_bad_residual_specs_are_refused(law: object, scale: object, match: str) -> None:
     with pytest.raises(ValueError, match=match):
         check_residual(law, scale)
     with pytest.raises(ValueError, match=match):
-        dataclasses.replace(get_preset("ppo-fast"), residual=law, residual_scale=scale)
+        ResidualPreset(law=law, scale=scale)  # type: ignore[arg-type]
 
 
 def test_a_zero_correction_is_the_law_step_for_step() -> None:
@@ -127,10 +127,7 @@ def _residual_config(steps: int, observe: str = "command", env: dict | None = No
     preset = dataclasses.replace(
         get_preset("ppo-fast"),
         name="ppo-residual-test",
-        residual="preview_lqr_kf",
-        residual_scale=0.5,
-        residual_observe=observe,
-        residual_roughness=rough,
+        residual=ResidualPreset("preview_lqr_kf", 0.5, observe=observe, roughness=rough),
         env=env,
     )
     cfg = make_train_config("ppo", "ppo-fast", timesteps=steps, n_envs=4, **kw)  # type: ignore[arg-type]
@@ -155,7 +152,7 @@ def test_a_saved_residual_run_drives_the_env_as_in_training(
     cfg = _residual_config(1024, observe, env)
     train(cfg, RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0), tmp_path / "r")
     doc = json.loads((tmp_path / "r" / "config.json").read_text())
-    assert doc["hyperparameters"]["residual"] == "preview_lqr_kf"
+    assert doc["hyperparameters"]["residual"]["law"] == "preview_lqr_kf"
     policy = load_policy(tmp_path / "r")
     assert policy.residual is not None and policy.residual.scale == 0.5
     assert isinstance(policy.residual.law, ScheduledLaw) == (env is SCHEDULED)
@@ -186,17 +183,31 @@ def test_a_saved_residual_run_drives_the_env_as_in_training(
 
 def test_the_preset_fields_round_trip_through_config_json() -> None:
     p = dataclasses.replace(
-        get_preset("sac-fast"),
-        residual="lqr_kf",
-        residual_scale=0.25,
-        residual_env={"speed_kmh": 60},
+        get_preset("sac-fast"), residual=ResidualPreset("lqr_kf", 0.25, env={"speed_kmh": 60})
     )
     from roadenv.training.presets import preset_to_dict
 
-    back = preset_from_dict("sac", preset_to_dict(p))
-    assert back == p
-    with pytest.raises(ValueError, match="residual_env"):
-        preset_from_dict("sac", {**preset_to_dict(p), "residual_env": [1]})
+    saved = preset_to_dict(p)
+    assert saved["residual"] == {
+        "law": "lqr_kf",
+        "scale": 0.25,
+        "env": {"speed_kmh": 60},
+        "observe": "command",
+        "baseline": False,
+        "roughness": False,
+    }
+    assert preset_from_dict("sac", saved) == p
+    with pytest.raises(ValueError, match="residual.env must be a dict"):
+        preset_from_dict("sac", {**saved, "residual": {**saved["residual"], "env": [1]}})
+    with pytest.raises(ValueError, match="unknown residual field"):
+        preset_from_dict("sac", {**saved, "residual": {**saved["residual"], "lag": 1}})
+    with pytest.raises(ValueError, match="residual: .*missing 1 required positional argument"):
+        preset_from_dict("sac", {**saved, "residual": {"scale": 0.5}})
+    # A config.json written before the section: the law's name and residual_* beside it.
+    legacy = {k: v for k, v in saved.items() if k != "residual"}
+    legacy.update(residual="lqr_kf", residual_scale=0.25, residual_env={"speed_kmh": 60})
+    assert preset_from_dict("sac", legacy) == p
+    assert preset_from_dict("sac", {**legacy, "residual": None}).residual is None
 
 
 def test_a_memory_of_another_batch_is_refused() -> None:
