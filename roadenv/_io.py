@@ -1,6 +1,8 @@
-"""Atomic file output: write to a temporary file beside the target, then rename.
+"""File input and output: atomic writes, and the one TOML reader.
 
-A reader never sees a half-written file, and a failure leaves nothing behind.
+Atomic output writes to a temporary file beside the target, then renames it: a reader
+never sees a half-written file, and a failure leaves nothing behind. :func:`read_toml`
+reads the project's TOML inputs (sweep specs, preset files) with one-line errors.
 """
 
 from __future__ import annotations
@@ -8,8 +10,10 @@ from __future__ import annotations
 import contextlib
 import os
 import secrets
+import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 
 @contextlib.contextmanager
@@ -57,3 +61,27 @@ def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
     """Write ``text`` to ``path`` atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def read_toml(
+    path: str | os.PathLike[str], error: type[ValueError] = ValueError, what: str = "TOML file"
+) -> dict[str, Any]:
+    """The TOML document of ``path``.
+
+    Raises:
+        ValueError: (of class ``error``) one line naming ``path``: no such file (``what``
+            names it: "no such spec file"), not valid TOML, or not a text file.
+    """
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover - Python 3.10
+        import tomli as tomllib
+    p = Path(path)
+    if not p.is_file():
+        raise error(f"{p}: no such {what}")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{p}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise error(f"{p}: not a text file: {exc}") from exc

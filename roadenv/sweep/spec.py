@@ -27,9 +27,12 @@ vary (``[grid]``: every combination; ``[space]``: sampled by ``random`` or
 
 Swept keys are named as in ``[train]``: ``algo``, ``preset``, ``timesteps``,
 ``n_envs``, any hyperparameter of the preset (``learning_rate``, ``gamma``,
-``net_arch``, ...), and ``env.OPTION`` / ``env.reward.FIELD`` / ``env.vehicle.FIELD``
-for the env. How a run is watched (``eval_freq``, ``eval_episodes``, ...) is set in
-``[train]`` and never swept.
+``net_arch``, ...), ``residual.FIELD`` for a field of its residual section
+(``[train.residual]``), and ``env.OPTION`` / ``env.reward.FIELD`` /
+``env.vehicle.FIELD`` for the env. How a run is watched (``eval_freq``,
+``eval_episodes``, ...) is set in ``[train]`` and never swept. ``[train] preset_file``
+names a preset file (:mod:`roadenv.training.preset_file`, relative to the spec's
+folder) whose presets ``preset`` may name.
 
 Every check raises :class:`SpecError` (a ``ValueError``) with one line naming the
 file, the key and the valid values. :meth:`SweepSpec.build` turns a configuration
@@ -48,13 +51,14 @@ import itertools
 import json
 import math
 import os
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from roadenv._io import read_toml
 
 #: Top-level keys of a spec.
 SPEC_KEYS = (
@@ -80,6 +84,9 @@ METRICS: dict[str, tuple[str, str, str]] = {
 }
 #: ``[train]`` keys of the TrainConfig (besides the hyperparameters and ``env``).
 CONFIG_KEYS = ("algo", "preset", "timesteps", "n_envs")
+#: ``[train]`` key of a preset file (relative to the spec's folder) whose presets
+#: ``preset`` may name, as ``train.py --preset-file``.
+PRESET_FILE = "preset_file"
 #: ``[train]`` keys of the RunOptions: how a trial is watched; never swept.
 RUN_KEYS = (
     "checkpoint_freq",
@@ -285,6 +292,8 @@ class SweepSpec:
     space: dict[str, Axis]
     source: str = "spec"
     document: dict[str, Any] = field(default_factory=dict, compare=False)
+    #: The presets of ``[train] preset_file`` by name (``preset`` may name them).
+    presets: dict[str, Any] = field(default_factory=dict, compare=False)
 
     # --- what is swept ------------------------------------------------------------
     @property
@@ -350,7 +359,7 @@ class SweepSpec:
         Raises:
             SpecError: the combination is not a valid run (naming the configuration).
         """
-        from roadenv.training import RunOptions, make_train_config
+        from roadenv.training import PRESETS, RunOptions, get_preset, make_train_config
 
         values = dict(self.train)
         env = copy.deepcopy(self.env)
@@ -372,10 +381,12 @@ class SweepSpec:
             b = run["baselines"]
             run["baselines"] = (b,) if isinstance(b, str) else tuple(b)
         algo = values.pop("algo", None)
-        preset = values.pop("preset", None)
+        preset: Any = values.pop("preset", None)
         timesteps = values.pop("timesteps", None)
         n_envs = values.pop("n_envs", None)
         try:
+            if preset is not None:
+                preset = get_preset(preset, {**PRESETS, **self.presets})
             cfg = make_train_config(
                 algo, preset, env_kwargs=env, seed=seed, timesteps=timesteps, n_envs=n_envs
             )
@@ -402,8 +413,15 @@ class SweepSpec:
         return cfg, options
 
     def to_json(self) -> str:
-        """The spec document as JSON (what a Ray worker rebuilds the spec from)."""
-        return json.dumps({"source": self.source, "document": self.document})
+        """The spec document as JSON, with its preset file's presets (what a Ray worker
+        rebuilds the spec from, without the files)."""
+        from roadenv.training.presets import preset_to_dict
+
+        presets = {
+            name: {"algo": p.algo, "hyperparameters": preset_to_dict(p)}
+            for name, p in self.presets.items()
+        }
+        return json.dumps({"source": self.source, "document": self.document, "presets": presets})
 
 
 def _with_residual(where: str, preset: Any, fields: Mapping[str, Any]) -> Any:
@@ -556,14 +574,20 @@ def _axis(where: str, key: str, raw: Any, default: Any) -> Axis:
 
 
 def parse_spec(
-    document: Mapping[str, Any], source: str = "spec", *, check: bool = True
+    document: Mapping[str, Any],
+    source: str = "spec",
+    *,
+    check: bool = True,
+    presets: Mapping[str, Any] | None = None,
 ) -> SweepSpec:
     """Check a parsed TOML document and build its :class:`SweepSpec`.
 
     Every configuration of a grid (and every sampled axis at both ends, and every
     categorical value) is built into a run configuration here, so a spec that
     passes has no trial that fails on its options (``check=False`` skips that, for a
-    spec that was checked before, as in a Ray worker).
+    spec that was checked before, as in a Ray worker). ``[train] preset_file`` is read
+    relative to the folder of ``source`` unless ``presets`` gives its presets (as
+    :func:`spec_from_json` does).
 
     Raises:
         SpecError: one line naming ``source``, the key and what is valid.
@@ -616,8 +640,19 @@ def parse_spec(
         raise SpecError(f"{src}: [train] must be a table")
     train: dict[str, Any] = {}
     env: dict[str, Any] = {}
+    file_presets = dict(presets or {})
     for k, v in train_raw.items():
-        if k == "env":
+        if k == PRESET_FILE:
+            if not isinstance(v, str):
+                raise SpecError(f"{src}: train.{k} must be a path, got {v!r}")
+            if presets is None:
+                from roadenv.training.preset_file import load_preset_file
+
+                try:
+                    file_presets = load_preset_file(Path(src).parent / v)
+                except ValueError as exc:
+                    raise SpecError(f"{src}: train.{k}: {exc}") from exc
+        elif k == "env":
             env = _env_table(src, v, env_defaults)
         elif k == "seed":
             raise SpecError(f"{src}: train.seed: give the seeds as the top-level 'seeds' list")
@@ -659,7 +694,7 @@ def parse_spec(
         elif k in hyper:
             train[k] = _coerce(f"{src}: train.{k}", v, hyper[k])
         else:
-            valid = [*CONFIG_KEYS, *RUN_KEYS, "env", RESIDUAL, *hyper]
+            valid = [*CONFIG_KEYS, PRESET_FILE, *RUN_KEYS, "env", RESIDUAL, *hyper]
             raise SpecError(f"{src}: unknown key 'train.{k}'; valid keys: {', '.join(valid)}")
 
     def check_not_fixed(key: str, table: str) -> None:
@@ -750,6 +785,7 @@ def parse_spec(
         space=space,
         source=src,
         document=copy.deepcopy(doc),
+        presets=file_presets,
     )
     if check:
         _check_configurations(spec)
@@ -792,29 +828,18 @@ def _check_configurations(spec: SweepSpec) -> None:
             )
 
 
-def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """The TOML document of ``path``; SpecError for a missing file or bad TOML."""
-    if sys.version_info >= (3, 11):
-        import tomllib
-    else:  # pragma: no cover - Python 3.10
-        import tomli as tomllib
-    p = Path(path)
-    if not p.is_file():
-        raise SpecError(f"{p}: no such spec file")
-    try:
-        return tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{p}: not valid TOML: {exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise SpecError(f"{p}: not a text file: {exc}") from exc
-
-
 def load_spec(path: str | os.PathLike[str]) -> SweepSpec:
     """Read and check the TOML spec at ``path`` (see :func:`parse_spec`)."""
-    return parse_spec(read_toml(path), source=str(path))
+    return parse_spec(read_toml(path, SpecError, "spec file"), source=str(path))
 
 
 def spec_from_json(text: str) -> SweepSpec:
     """The spec of :meth:`SweepSpec.to_json` (in a Ray worker)."""
+    from roadenv.training.presets import preset_from_dict
+
     d = json.loads(text)
-    return parse_spec(d["document"], source=d["source"], check=False)
+    presets = {
+        name: preset_from_dict(p["algo"], p["hyperparameters"])
+        for name, p in d.get("presets", {}).items()
+    }
+    return parse_spec(d["document"], source=d["source"], check=False, presets=presets)

@@ -26,7 +26,8 @@ from roadenv.training.config import (
     parse_env_kwargs,
     parse_env_value,
 )
-from roadenv.training.presets import PRESETS
+from roadenv.training.preset_file import load_preset_file
+from roadenv.training.presets import DEFAULT_PRESET, PRESETS, Preset, get_preset
 
 PROG = "train.py"
 DEFAULT_RUNS = Path("runs")
@@ -51,9 +52,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--preset",
-        choices=list(PRESETS),
         default=None,
-        help="hyperparameter preset (default: ppo-default / sac-default)",
+        metavar="NAME",
+        help=f"hyperparameter preset: {', '.join(PRESETS)}, or one of --preset-file's "
+        "(default: the algorithm's, ppo-default for ppo)",
+    )
+    g.add_argument(
+        "--preset-file",
+        default=None,
+        metavar="FILE",
+        help="a TOML file of more presets for this command, each a variant of a shipped one "
+        "(docs/training.md, 'Preset files'); --preset names one of them",
     )
     g.add_argument(
         "--timesteps",
@@ -174,6 +183,20 @@ def _training_args_given(args: argparse.Namespace) -> bool:
     return any(getattr(args, n) is not None for n in names) or bool(args.env_kwarg)
 
 
+def preset_from_args(args: argparse.Namespace) -> Preset | None:
+    """The preset ``--preset`` names, among the shipped ones and ``--preset-file``'s
+    (None without ``--preset``); ValueError listing the valid names otherwise."""
+    if args.preset_file is None:
+        return None if args.preset is None else get_preset(args.preset)
+    presets = load_preset_file(args.preset_file)
+    if args.preset is None:
+        raise ValueError(
+            f"--preset-file {args.preset_file} needs --preset NAME, one of its presets: "
+            f"{', '.join(presets)}"
+        )
+    return get_preset(args.preset, {**PRESETS, **presets})
+
+
 def options_from_args(args: argparse.Namespace, base: RunOptions | None = None) -> RunOptions:
     """RunOptions: explicit arguments over ``base`` (the saved options on resume) over defaults."""
     import dataclasses
@@ -238,12 +261,11 @@ def resolve(args: argparse.Namespace) -> tuple[TrainConfig, RunOptions, Path, bo
             raise ValueError("--overwrite and --resume exclude each other")
         saved, doc = read_saved_config(run_dir)
         wanted = None
+        chosen = preset_from_args(args)
         if _training_args_given(args):
-            from roadenv.training.presets import DEFAULT_PRESET, get_preset
-
             algo = args.algo or saved.algo
-            if args.preset is not None:
-                preset = get_preset(args.preset)
+            if chosen is not None:
+                preset = chosen
             elif algo != saved.algo:
                 # Another algorithm with its default preset: the mismatch names the algo.
                 preset = get_preset(DEFAULT_PRESET[algo])
@@ -261,7 +283,7 @@ def resolve(args: argparse.Namespace) -> tuple[TrainConfig, RunOptions, Path, bo
         return config, options_from_args(args, _saved_options(doc)), run_dir, True
     config = make_train_config(
         args.algo,
-        args.preset,
+        preset_from_args(args),
         env_kwargs=env_kwargs_from_args(args),
         seed=args.seed if args.seed is not None else 0,
         timesteps=args.timesteps,

@@ -304,28 +304,30 @@ class RunOptions:
 
 def make_train_config(
     algo: str | None = None,
-    preset: str | None = None,
+    preset: str | Preset | None = None,
     *,
     env_kwargs: Mapping[str, Any] | None = None,
     seed: int = 0,
     timesteps: int | None = None,
     n_envs: int | None = None,
 ) -> TrainConfig:
-    """A TrainConfig from an algorithm and/or a preset name, defaults from the preset.
+    """A TrainConfig from an algorithm and/or a preset, defaults from the preset.
 
-    ``algo`` defaults to the preset's, ``preset`` to :data:`DEFAULT_PRESET` of the algo
-    (``ppo`` if neither is given); ``timesteps`` and ``n_envs`` to the preset's. The env
-    options are the preset's recipe (``preset.env``) with ``env_kwargs`` over them.
+    ``preset`` is a shipped preset's name or a preset itself (a variant, or one of a
+    preset file's: :mod:`roadenv.training.preset_file`). ``algo`` defaults to the
+    preset's, ``preset`` to :data:`DEFAULT_PRESET` of the algo (``ppo`` if neither is
+    given); ``timesteps`` and ``n_envs`` to the preset's. The env options are the
+    preset's recipe (``preset.env``) with ``env_kwargs`` over them.
     """
     if algo is not None and algo not in ALGOS:
         raise ValueError(f"--algo must be one of {', '.join(ALGOS)}, got {algo!r}")
     if preset is None:
         preset = DEFAULT_PRESET[algo or "ppo"]
-    p = get_preset(preset)
+    p = get_preset(preset) if isinstance(preset, str) else preset
     if algo is None:
         algo = p.algo
     elif p.algo != algo:
-        raise ValueError(f"--preset {preset} is a {p.algo} preset, but --algo is {algo}")
+        raise ValueError(f"--preset {p.name} is a {p.algo} preset, but --algo is {algo}")
     return TrainConfig(
         algo=algo,
         preset=p,

@@ -498,11 +498,13 @@ DEFAULT_PRESET: dict[str, str] = {
 RETIRED_HYPERPARAMETERS: dict[str, Any] = {"residual_penalty": 0.0, "actor_lr_ratio": 1.0}
 
 
-def get_preset(name: str) -> Preset:
-    """The preset called ``name``; ValueError listing the valid names otherwise."""
-    if name not in PRESETS:
-        raise ValueError(f"unknown preset {name!r}; valid presets: {', '.join(PRESETS)}")
-    return PRESETS[name]
+def get_preset(name: str, presets: Mapping[str, Preset] = PRESETS) -> Preset:
+    """The preset called ``name`` in ``presets`` (the shipped ones by default, e.g. also a
+    preset file's: :mod:`roadenv.training.preset_file`); ValueError listing the valid
+    names otherwise."""
+    if name not in presets:
+        raise ValueError(f"unknown preset {name!r}; valid presets: {', '.join(presets)}")
+    return presets[name]
 
 
 def preset_to_dict(preset: Preset) -> dict[str, Any]:

@@ -362,3 +362,24 @@ def test_the_shipped_sweeps_build_their_training_envs(path: Path) -> None:
     for trial in spec.trials():
         config, _ = spec.build(trial.point, trial.seed)
         _base_env(config).close()
+
+
+def test_a_spec_names_the_presets_of_its_preset_file(tmp_path: Path) -> None:
+    """[train] preset_file, relative to the spec: its presets can be named and swept, and
+    a Ray worker rebuilds them from the spec's JSON without the file."""
+    from roadenv.sweep.spec import spec_from_json
+    from roadenv.training import get_preset
+
+    (tmp_path / "presets").mkdir()
+    (tmp_path / "presets" / "p.toml").write_text('[quick]\nbase = "ppo-fast"\ngamma = 0.97\n')
+    doc = _doc(grid={"preset": ["quick", "ppo-fast"]})
+    doc["train"] = {"preset_file": "presets/p.toml", "timesteps": 4096, "eval_episodes": 2}
+    spec = parse_spec(doc, str(tmp_path / "sweep.toml"))
+    built = [spec.build(p, seed=0)[0].preset for p in spec.points()]
+    assert built[0].name == "quick" and built[0].gamma == 0.97
+    assert built[1] == get_preset("ppo-fast")
+    (tmp_path / "presets" / "p.toml").unlink()
+    again = spec_from_json(spec.to_json())
+    assert again.build(spec.points()[0], seed=0)[0].preset == built[0]
+    with pytest.raises(SpecError, match=r"train.preset_file: .*no such preset file"):
+        parse_spec(doc, str(tmp_path / "sweep.toml"))
