@@ -372,37 +372,6 @@ VALIDATION_METRICS = (
 )
 
 
-def env_steps_per_step(run_dir: str | Path) -> int:
-    """Env steps per step SB3 counts in ``run_dir`` (``validation.csv``,
-    ``training.json``): its ``action_repeat`` from ``config.json``, 1 without one."""
-    from roadenv.rundir import action_repeat_of, read_run_config
-
-    path = Path(run_dir)
-    return action_repeat_of(read_run_config(path)) if (path / CONFIG_JSON).is_file() else 1
-
-
-def time_to_target(
-    run_dir: str | Path, comfort_pct: float = -15.0, tyre_pct: float = 5.0
-) -> dict[str, float] | None:
-    """The first validation of a run at or below both targets: its env steps and wall
-    time [s] (``validation.csv``), or None if no validation reached them. The env
-    steps are the validation's step count times the run's ``action_repeat``
-    (``config.json``; SB3 counts decisions)."""
-    from roadenv.training.callbacks import read_csv
-
-    val = read_csv(Path(run_dir) / VALIDATION_CSV)
-    if not val or "comfort_pct" not in val:
-        return None
-    hit = np.flatnonzero((val["comfort_pct"] <= comfort_pct) & (val["tyre_pct"] <= tyre_pct))
-    if hit.size == 0:
-        return None
-    i = int(hit[0])
-    return {
-        "timesteps": env_steps_per_step(run_dir) * float(val["timesteps"][i]),
-        "wall_s": float(val["wall_s"][i]),
-    }
-
-
 def train(
     config: TrainConfig,
     options: RunOptions,

@@ -7,8 +7,11 @@ median over the seeds. A run that met the targets at its *first* validation is
 marked ``<=``: its true time is at most that (a residual policy starts at its law's
 score), so compare such groups by their validation period, not as measured times.
 
-    python benchmarks/time_to_target.py ppo=runs/ppo-seeds sac=runs/sac-seeds \\
+    python experiments/time_to_target/time_to_target.py ppo=runs/ppo-seeds sac=runs/sac-seeds \\
         [--out docs/time_to_target.md]
+
+The study of ``docs/training.md``'s "Time to target" (README.md here); its helpers
+(:func:`time_to_target`, :func:`env_steps_per_step`) are this study's own.
 """
 
 from __future__ import annotations
@@ -20,8 +23,36 @@ from pathlib import Path
 import numpy as np
 
 from roadenv._io import atomic_write_text
-from roadenv.training.callbacks import read_csv
-from roadenv.training.run import VALIDATION_CSV, env_steps_per_step, time_to_target
+from roadenv.rundir import CONFIG_JSON, action_repeat_of, read_run_config
+from roadenv.training.callbacks import VALIDATION_CSV, read_csv
+from roadenv.training.evaluation import COMFORT_TARGET_PCT, TYRE_TARGET_PCT
+
+
+def env_steps_per_step(run_dir: str | Path) -> int:
+    """Env steps per step SB3 counts in ``run_dir`` (``validation.csv``,
+    ``training.json``): its ``action_repeat`` from ``config.json``, 1 without one."""
+    path = Path(run_dir)
+    return action_repeat_of(read_run_config(path)) if (path / CONFIG_JSON).is_file() else 1
+
+
+def time_to_target(
+    run_dir: str | Path, comfort_pct: float = COMFORT_TARGET_PCT, tyre_pct: float = TYRE_TARGET_PCT
+) -> dict[str, float] | None:
+    """The first validation of a run at or below both targets: its env steps and wall
+    time [s] (``validation.csv``), or None if no validation reached them. The env
+    steps are the validation's step count times the run's ``action_repeat``
+    (``config.json``; SB3 counts decisions)."""
+    val = read_csv(Path(run_dir) / VALIDATION_CSV)
+    if not val or "comfort_pct" not in val:
+        return None
+    hit = np.flatnonzero((val["comfort_pct"] <= comfort_pct) & (val["tyre_pct"] <= tyre_pct))
+    if hit.size == 0:
+        return None
+    i = int(hit[0])
+    return {
+        "timesteps": env_steps_per_step(run_dir) * float(val["timesteps"][i]),
+        "wall_s": float(val["wall_s"][i]),
+    }
 
 
 def seed_runs(path: Path) -> list[Path]:
