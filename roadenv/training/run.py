@@ -25,7 +25,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -372,6 +372,280 @@ VALIDATION_METRICS = (
 )
 
 
+@dataclass
+class _Session:
+    """One call of :func:`train`: the run, its model and training env, and where the
+    call starts (the step count, wall time and best validation of earlier sessions)."""
+
+    run: Path
+    config: TrainConfig
+    options: RunOptions
+    model: Any
+    venv: Any
+    digest: str
+    resumed: bool
+    wall_offset: float = 0.0
+    best_validation: float = -np.inf
+
+    @property
+    def remaining(self) -> int:
+        return self.config.timesteps - int(self.model.num_timesteps)
+
+
+def _fresh_session(
+    config: TrainConfig,
+    options: RunOptions,
+    run: Path,
+    *,
+    overwrite: bool,
+    command: str | Sequence[str] | None,
+    tensorboard: str | None,
+) -> _Session:
+    """A new run in ``run``: its directory prepared, ``config.json`` and ``command.txt``
+    written first, a fresh training env and model."""
+    prepare_fresh_run_dir(run, overwrite)
+    atomic_write_text(
+        run / CONFIG_JSON, json.dumps(config_document(config, options), indent=2) + "\n"
+    )
+    atomic_write_text(run / COMMAND_TXT, _command_line(command) + "\n")
+    venv = make_training_env(config)
+    model = make_model(
+        config, with_frame_stack(venv, config), tensorboard_log=tensorboard, verbose=options.verbose
+    )
+    return _Session(run, config, options, model, venv, config.digest(), resumed=False)
+
+
+def _resumed_session(
+    config: TrainConfig,
+    options: RunOptions,
+    run: Path,
+    *,
+    command: str | Sequence[str] | None,
+    tensorboard: str | None,
+    out: IO[str],
+) -> _Session:
+    """The run in ``run`` from its latest checkpoint: the saved config with ``config``'s
+    budget (:func:`check_resume_config`), the model, VecNormalize statistics, replay
+    buffer, env and torch RNG states; a new budget is recorded once all is checked."""
+    saved, saved_doc = read_saved_config(run)
+    # The saved config with the given budget (an equal config written otherwise,
+    # e.g. with a default given explicitly, resumes as the saved one).
+    config = check_resume_config(run, saved, config)
+    history = _budget_history(saved_doc)
+    # A checkpoint matches this config at the current or any earlier budget.
+    accepted = {
+        d
+        for t in (config.timesteps, saved.timesteps, *history)
+        for d in dataclasses.replace(config, timesteps=t).digests(saved_doc["hyperparameters"])
+    }
+    ckpt = ck.latest_checkpoint(run)
+    if ckpt.state.get("config_digest") not in accepted:
+        raise ck.CheckpointError(
+            f"checkpoint {ckpt.path} was written by another configuration than "
+            f"{run / CONFIG_JSON} (config digest {ckpt.state.get('config_digest')!r}, "
+            f"expected one of {', '.join(sorted(accepted))})"
+        )
+    _check_new_budget(run, saved, config, ckpt.num_timesteps)
+    venv, model = _load_checkpoint(ckpt, config, options, tensorboard)
+    session = _Session(
+        run,
+        config,
+        options,
+        model,
+        venv,
+        config.digest(),
+        resumed=True,
+        wall_offset=float(ckpt.state.get("elapsed_s", 0.0)),
+        best_validation=float(ckpt.state.get("best_validation", -np.inf) or -np.inf),
+    )
+    truncate_csv(run / EPISODES_CSV, ckpt.num_timesteps)
+    truncate_csv(run / VALIDATION_CSV, ckpt.num_timesteps)
+    if config.timesteps != saved.timesteps:
+        # Everything checked: record the new budget and the command that set it.
+        # command.txt first: once config.json has the new budget, the command that
+        # set it is on record.
+        lines = (run / COMMAND_TXT).read_text() if (run / COMMAND_TXT).is_file() else ""
+        atomic_write_text(run / COMMAND_TXT, lines + _command_line(command) + "\n")
+        saved_doc.update(config.to_dict())
+        saved_doc["config_digest"] = session.digest
+        saved_doc[BUDGET_HISTORY] = [*history, saved.timesteps]
+        atomic_write_text(run / CONFIG_JSON, json.dumps(saved_doc, indent=2) + "\n")
+        verb = "raised" if config.timesteps > saved.timesteps else "lowered"
+        print(
+            f"budget of {run} {verb} from {saved.timesteps:,} to {config.timesteps:,} steps",
+            file=out,
+        )
+    print(
+        f"resuming {run} from {ckpt.path.name} at {ckpt.num_timesteps:,} of "
+        f"{config.timesteps:,} steps",
+        file=out,
+    )
+    return session
+
+
+def _load_checkpoint(
+    ckpt: ck.Checkpoint, config: TrainConfig, options: RunOptions, tensorboard: str | None
+) -> tuple[Any, Any]:
+    """(training env, model) of ``ckpt``, its RNG states restored; CheckpointError for a
+    file that does not load or a step count that disagrees with ``state.json``."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    base = _base_env(config, rng_states=ckpt.state.get("env_rng"))
+    try:
+        venv = VecNormalize.load(str(ckpt.vecnormalize), base)
+    except Exception as exc:
+        raise ck.CheckpointError(
+            f"cannot load VecNormalize statistics {ckpt.vecnormalize}: {type(exc).__name__}: {exc}"
+        ) from exc
+    venv.training = True
+    try:
+        model = algo_class(config.algo).load(
+            str(ckpt.model),
+            env=with_frame_stack(venv, config),
+            device="cpu",
+            tensorboard_log=tensorboard,
+            verbose=options.verbose,
+        )
+    except Exception as exc:
+        raise ck.CheckpointError(
+            f"cannot load model {ckpt.model}: {type(exc).__name__}: {exc}"
+        ) from exc
+    if int(model.num_timesteps) != ckpt.num_timesteps:
+        raise ck.CheckpointError(
+            f"checkpoint {ckpt.path}: model.zip is at {model.num_timesteps} steps, "
+            f"state.json says {ckpt.num_timesteps}"
+        )
+    if ckpt.replay_buffer is not None:
+        try:
+            model.load_replay_buffer(str(ckpt.replay_buffer))
+        except Exception as exc:
+            raise ck.CheckpointError(
+                f"cannot load replay buffer {ckpt.replay_buffer}: {type(exc).__name__}: {exc}"
+            ) from exc
+    if "torch_rng" in ckpt.state:
+        ck.torch_rng_from_json(ckpt.state["torch_rng"])
+    return venv, model
+
+
+class _Watch:
+    """The callbacks of a session (signals, the episode log, checkpoints, validation)
+    and the checkpoint they and the finish write."""
+
+    def __init__(
+        self,
+        session: _Session,
+        on_validation: Callable[[int, dict[str, float]], None] | None,
+    ) -> None:
+        self.session = session
+        run, options = session.run, session.options
+        self.stop = SignalStop()
+        self.episode_log = EpisodeLog(run / EPISODES_CSV, wall_offset=session.wall_offset)
+        self.validation: Validation | None = None
+        self.started = time.perf_counter()
+        self.callbacks: list[Any] = [self.stop, self.episode_log]
+        if options.checkpoint_freq > 0:
+            self.callbacks.append(PeriodicCheckpoint(options.checkpoint_freq, self.checkpoint))
+        if options.eval_freq > 0:
+            venv = session.venv
+            self.validation = Validation(
+                options.eval_freq,
+                _validation_evaluator(session.config, venv, options.eval_val_episodes),
+                run / VALIDATION_CSV,
+                on_best=lambda m: _save_best(run, m, venv),
+                best=session.best_validation,
+                wall_offset=session.wall_offset,
+                on_result=on_validation,
+            )
+            self.callbacks.append(self.validation)
+
+    def elapsed(self) -> float:
+        """Training wall time over every session of the run [s]."""
+        return self.session.wall_offset + time.perf_counter() - self.started
+
+    def checkpoint(self) -> ck.Checkpoint:
+        """Write a checkpoint of the session now (with the env RNG states and the best
+        validation so far)."""
+        s = self.session
+        self.episode_log.flush()
+        best = None if self.validation is None else self.validation.best
+        return ck.save_checkpoint(
+            s.run,
+            s.model,
+            s.venv,
+            config_digest=s.digest,
+            save_replay_buffer=s.config.algo != "ppo",  # the off-policy algorithms
+            extra_state={
+                "env_rng": env_rng_states(s.venv),
+                "elapsed_s": self.elapsed(),
+                "best_validation": best if best is not None and np.isfinite(best) else None,
+            },
+        )
+
+
+def _learn(session: _Session, watch: _Watch, out: IO[str]) -> float:
+    """Train the session's remaining steps under its callbacks; the session's seconds."""
+    from stable_baselines3.common.callbacks import CallbackList
+
+    config, options, model = session.config, session.options, session.model
+    print(
+        f"training {config.algo.upper()} ({config.preset.name}) for {session.remaining:,} steps on "
+        f"{config.n_envs} envs, seed {config.seed} -> {session.run}",
+        file=out,
+    )
+    out.flush()
+    if not options.tensorboard:
+        # SB3 makes an SB3-<date> folder in the system's temp directory when it has no
+        # logger folder: give it the run directory (nothing is written there but stdout).
+        from stable_baselines3.common.logger import configure
+
+        model.set_logger(configure(str(session.run), ["stdout"] if options.verbose >= 1 else []))
+    with watch.stop:
+        model.learn(
+            total_timesteps=session.remaining,
+            callback=CallbackList(watch.callbacks),
+            reset_num_timesteps=not session.resumed,
+            progress_bar=options.progress_bar,
+            tb_log_name=config.algo,
+        )
+    return time.perf_counter() - watch.started
+
+
+def _finish(
+    session: _Session, watch: _Watch, start_steps: int, seconds: float, out: IO[str]
+) -> TrainResult:
+    """The last checkpoint; on completion the run's model files and ``training.json``,
+    on a signal the ``--resume`` command."""
+    run, config, model = session.run, session.config, session.model
+    last = watch.checkpoint()
+    steps = int(model.num_timesteps) - start_steps
+    if watch.stop.received is not None:
+        name = signal.Signals(watch.stop.received).name
+        print(
+            f"{name} received: stopped at {model.num_timesteps:,} of {config.timesteps:,} steps; "
+            f"checkpoint {last.path}; continue with: python train.py --resume {run}",
+            file=out,
+        )
+    else:
+        _save_run_files(run, model, session.venv)
+        stats = {
+            "num_timesteps": int(model.num_timesteps),
+            "wall_seconds": round(watch.elapsed(), 2),
+            "session_steps_per_second": round(steps / seconds, 1) if seconds > 0 else None,
+            "torch_threads": 1,
+        }
+        atomic_write_text(run / TRAINING_JSON, json.dumps(stats, indent=2) + "\n")
+    session.venv.close()
+    return TrainResult(
+        run_dir=run,
+        num_timesteps=int(model.num_timesteps),
+        session_timesteps=steps,
+        session_seconds=seconds,
+        total_seconds=watch.elapsed(),
+        interrupted=watch.stop.received,
+        checkpoint=last.path,
+    )
+
+
 def train(
     config: TrainConfig,
     options: RunOptions,
@@ -380,7 +654,7 @@ def train(
     resume: bool = False,
     overwrite: bool = False,
     command: str | Sequence[str] | None = None,
-    log: Any = None,
+    log: IO[str] | None = None,
     on_validation: Callable[[int, dict[str, float]], None] | None = None,
 ) -> TrainResult:
     """Train (or continue, with ``resume=True``) the run in ``run_dir``.
@@ -396,7 +670,7 @@ def train(
     ``model.zip``, ``vecnormalize.pkl`` and ``training.json`` are written.
     ``on_validation(num_timesteps, row)`` is called after every periodic validation
     (``options.eval_freq``, or the preset's ``eval_freq`` where that is 0), e.g. to
-    report it to a Ray Tune scheduler.
+    report it to a Ray Tune scheduler. ``log`` takes the progress lines (stdout).
 
     Raises:
         RunDirError, CheckpointError: see the conditions above (one-line messages).
@@ -412,210 +686,33 @@ def train(
             f"{options.eval_freq:,})"
         )
     setup_torch(config.seed)
-    digest = config.digest()
-    tb = str(run / TENSORBOARD_DIR) if options.tensorboard else None
-    wall_offset = 0.0
-    best = -np.inf
+    tensorboard = str(run / TENSORBOARD_DIR) if options.tensorboard else None
     if resume:
-        saved, saved_doc = read_saved_config(run)
-        # The saved config with the given budget (an equal config written otherwise,
-        # e.g. with a default given explicitly, resumes as the saved one).
-        config = check_resume_config(run, saved, config)
-        digest = config.digest()
-        history = _budget_history(saved_doc)
-        # A checkpoint matches this config at the current or any earlier budget.
-        accepted = {
-            d
-            for t in (config.timesteps, saved.timesteps, *history)
-            for d in dataclasses.replace(config, timesteps=t).digests(saved_doc["hyperparameters"])
-        }
-        ckpt = ck.latest_checkpoint(run)
-        if ckpt.state.get("config_digest") not in accepted:
-            raise ck.CheckpointError(
-                f"checkpoint {ckpt.path} was written by another configuration than "
-                f"{run / CONFIG_JSON} (config digest {ckpt.state.get('config_digest')!r}, "
-                f"expected one of {', '.join(sorted(accepted))})"
-            )
-        _check_new_budget(run, saved, config, ckpt.num_timesteps)
-        from stable_baselines3.common.vec_env import VecNormalize
-
-        base = _base_env(config, rng_states=ckpt.state.get("env_rng"))
-        try:
-            venv = VecNormalize.load(str(ckpt.vecnormalize), base)
-        except Exception as exc:
-            raise ck.CheckpointError(
-                f"cannot load VecNormalize statistics {ckpt.vecnormalize}: {type(exc).__name__}: {exc}"
-            ) from exc
-        venv.training = True
-        try:
-            model = algo_class(config.algo).load(
-                str(ckpt.model),
-                env=with_frame_stack(venv, config),
-                device="cpu",
-                tensorboard_log=tb,
-                verbose=options.verbose,
-            )
-        except Exception as exc:
-            raise ck.CheckpointError(
-                f"cannot load model {ckpt.model}: {type(exc).__name__}: {exc}"
-            ) from exc
-        if int(model.num_timesteps) != ckpt.num_timesteps:
-            raise ck.CheckpointError(
-                f"checkpoint {ckpt.path}: model.zip is at {model.num_timesteps} steps, "
-                f"state.json says {ckpt.num_timesteps}"
-            )
-        if ckpt.replay_buffer is not None:
-            try:
-                model.load_replay_buffer(str(ckpt.replay_buffer))
-            except Exception as exc:
-                raise ck.CheckpointError(
-                    f"cannot load replay buffer {ckpt.replay_buffer}: {type(exc).__name__}: {exc}"
-                ) from exc
-        if "torch_rng" in ckpt.state:
-            ck.torch_rng_from_json(ckpt.state["torch_rng"])
-        wall_offset = float(ckpt.state.get("elapsed_s", 0.0))
-        best = float(ckpt.state.get("best_validation", -np.inf) or -np.inf)
-        truncate_csv(run / EPISODES_CSV, ckpt.num_timesteps)
-        truncate_csv(run / VALIDATION_CSV, ckpt.num_timesteps)
-        if config.timesteps != saved.timesteps:
-            # Everything checked: record the new budget and the command that set it.
-            # command.txt first: once config.json has the new budget, the command that
-            # set it is on record.
-            lines = (run / COMMAND_TXT).read_text() if (run / COMMAND_TXT).is_file() else ""
-            atomic_write_text(run / COMMAND_TXT, lines + _command_line(command) + "\n")
-            saved_doc.update(config.to_dict())
-            saved_doc["config_digest"] = digest
-            saved_doc[BUDGET_HISTORY] = [*history, saved.timesteps]
-            atomic_write_text(run / CONFIG_JSON, json.dumps(saved_doc, indent=2) + "\n")
-            verb = "raised" if config.timesteps > saved.timesteps else "lowered"
-            print(
-                f"budget of {run} {verb} from {saved.timesteps:,} to {config.timesteps:,} steps",
-                file=out,
-            )
-        print(
-            f"resuming {run} from {ckpt.path.name} at {ckpt.num_timesteps:,} of "
-            f"{config.timesteps:,} steps",
-            file=out,
+        session = _resumed_session(
+            config, options, run, command=command, tensorboard=tensorboard, out=out
         )
     else:
-        prepare_fresh_run_dir(run, overwrite)
-        atomic_write_text(
-            run / CONFIG_JSON, json.dumps(config_document(config, options), indent=2) + "\n"
+        session = _fresh_session(
+            config, options, run, overwrite=overwrite, command=command, tensorboard=tensorboard
         )
-        atomic_write_text(run / COMMAND_TXT, _command_line(command) + "\n")
-        venv = make_training_env(config)
-        model = make_model(
-            config, with_frame_stack(venv, config), tensorboard_log=tb, verbose=options.verbose
-        )
-
-    start_steps = int(model.num_timesteps)
-    remaining = config.timesteps - start_steps
-    if remaining <= 0:
+    start_steps = int(session.model.num_timesteps)
+    if session.remaining <= 0:
         # A complete run: nothing is trained and nothing is rewritten.
         print(
-            f"{run} is already complete ({model.num_timesteps:,} of {config.timesteps:,} "
+            f"{run} is already complete ({start_steps:,} of {session.config.timesteps:,} "
             "steps): nothing to train",
             file=out,
         )
-        venv.close()
+        session.venv.close()
         return TrainResult(
             run_dir=run,
-            num_timesteps=int(model.num_timesteps),
+            num_timesteps=start_steps,
             session_timesteps=0,
             session_seconds=0.0,
-            total_seconds=wall_offset,
+            total_seconds=session.wall_offset,
             interrupted=None,
             checkpoint=ck.latest_checkpoint(run).path,
         )
-    episode_log = EpisodeLog(run / EPISODES_CSV, wall_offset=wall_offset)
-    stop = SignalStop()
-    session_t0 = time.perf_counter()
-    validation: Validation | None = None
-
-    def elapsed() -> float:
-        return wall_offset + time.perf_counter() - session_t0
-
-    def save_checkpoint() -> ck.Checkpoint:
-        episode_log.flush()
-        return ck.save_checkpoint(
-            run,
-            model,
-            venv,
-            config_digest=digest,
-            save_replay_buffer=config.algo != "ppo",  # the off-policy algorithms
-            extra_state={
-                "env_rng": env_rng_states(venv),
-                "elapsed_s": elapsed(),
-                "best_validation": None
-                if validation is None or not np.isfinite(validation.best)
-                else validation.best,
-            },
-        )
-
-    from stable_baselines3.common.callbacks import CallbackList
-
-    callbacks: list[Any] = [stop, episode_log]
-    if options.checkpoint_freq > 0:
-        callbacks.append(PeriodicCheckpoint(options.checkpoint_freq, save_checkpoint))
-    if options.eval_freq > 0:
-        validation = Validation(
-            options.eval_freq,
-            _validation_evaluator(config, venv, options.eval_val_episodes),
-            run / VALIDATION_CSV,
-            on_best=lambda m: _save_best(run, m, venv),
-            best=best,
-            wall_offset=wall_offset,
-            on_result=on_validation,
-        )
-        callbacks.append(validation)
-    print(
-        f"training {config.algo.upper()} ({config.preset.name}) for {remaining:,} steps on "
-        f"{config.n_envs} envs, seed {config.seed} -> {run}",
-        file=out,
-    )
-    out.flush()
-    if tb is None:
-        # SB3 makes an SB3-<date> folder in the system's temp directory when it has no
-        # logger folder: give it the run directory (nothing is written there but stdout).
-        from stable_baselines3.common.logger import configure
-
-        model.set_logger(configure(str(run), ["stdout"] if options.verbose >= 1 else []))
-    with stop:
-        model.learn(
-            total_timesteps=remaining,
-            callback=CallbackList(callbacks),
-            reset_num_timesteps=not resume,
-            progress_bar=options.progress_bar,
-            tb_log_name=config.algo,
-        )
-    session_seconds = time.perf_counter() - session_t0
-    last = save_checkpoint()
-    session_steps = int(model.num_timesteps) - start_steps
-    if stop.received is not None:
-        name = signal.Signals(stop.received).name
-        print(
-            f"{name} received: stopped at {model.num_timesteps:,} of {config.timesteps:,} steps; "
-            f"checkpoint {last.path}; continue with: python train.py --resume {run}",
-            file=out,
-        )
-    else:
-        _save_run_files(run, model, venv)
-        stats = {
-            "num_timesteps": int(model.num_timesteps),
-            "wall_seconds": round(elapsed(), 2),
-            "session_steps_per_second": round(session_steps / session_seconds, 1)
-            if session_seconds > 0
-            else None,
-            "torch_threads": 1,
-        }
-        atomic_write_text(run / TRAINING_JSON, json.dumps(stats, indent=2) + "\n")
-    venv.close()
-    return TrainResult(
-        run_dir=run,
-        num_timesteps=int(model.num_timesteps),
-        session_timesteps=session_steps,
-        session_seconds=session_seconds,
-        total_seconds=elapsed(),
-        interrupted=stop.received,
-        checkpoint=last.path,
-    )
+    watch = _Watch(session, on_validation)
+    seconds = _learn(session, watch, out)
+    return _finish(session, watch, start_steps, seconds, out)
