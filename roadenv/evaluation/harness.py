@@ -21,6 +21,12 @@ their bootstrap intervals (:func:`roadenv.evaluation.aggregate.aggregate_seeds`)
 every run drives the same roads (a crossed design), each bootstrap resample draws the
 runs and one set of roads shared by all of them (``road_resampling="shared"``): the
 road-to-road spread is common to every run and does not shrink with more runs.
+
+:func:`evaluate` checks its inputs and binds every agent to every condition's env
+before any episode runs, then drives each condition (``_Condition``: its result and the
+envs its agents share) with one driver per agent, of three kinds (the ``_Driver``
+protocol): a plain policy, a seed group (its runs as plain policies) and the oracle;
+the statistics against passive come last.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -40,7 +46,7 @@ from roadenv.envs.observation import LAYOUT_OPTIONS, observation_names
 from roadenv.evaluation.aggregate import SeedAggregate, aggregate_seeds
 from roadenv.evaluation.oracle import Oracle, ReplayPolicy
 from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult, is_road_file
-from roadenv.evaluation.rollout import METRICS, body_acc_psd, env_for, rollout
+from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
 from roadenv.evaluation.seeds import check_evaluation_seeds
 from roadenv.evaluation.stats import summarize
 
@@ -212,14 +218,6 @@ def _agent_record(agent: Any) -> dict[str, Any]:
     }
 
 
-def _drivers(name: str, agent: Any) -> list[tuple[str | None, str, Any]]:
-    """(run, label, policy) of each policy that drives for agent ``name``: the agent
-    itself (run None), or each run of a seed group (labelled ``name/run``)."""
-    if isinstance(agent, SeedGroup):
-        return [(run, f"{name}/{run}", policy) for run, policy in agent.runs.items()]
-    return [(None, name, agent)]
-
-
 def seed_group_values(runs: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
     """A seed group's per-episode values: metric -> the mean over its runs on each road.
 
@@ -306,12 +304,247 @@ def _mean_psd(
 def _env_kwargs(
     base: Mapping[str, Any], name: str, agent: Any, road_class: str, speed_kmh: float
 ) -> dict[str, Any]:
+    """The env options ``agent`` drives a condition with: the evaluation's, its layout's
+    (:func:`agent_env_options`) and the condition's."""
     return {
         **base,
         **agent_env_options(name, agent),
         **road_options(road_class),
         "speed_kmh": speed_kmh,
     }
+
+
+def _agent_config(
+    base: Mapping[str, Any], name: str, agent: Any, road_class: str, speed_kmh: float
+) -> RideConfig:
+    try:
+        return make_config(**_env_kwargs(base, name, agent, road_class, speed_kmh))
+    except TypeError as exc:
+        raise ValueError(f"agent {name!r}: {exc}") from exc
+
+
+# --- one condition, driven by every agent --------------------------------------------
+class _Condition:
+    """One condition being driven: its result, and the vector envs its agents share
+    (one per set of env options; every agent's episode i on road ``seed + i``)."""
+
+    def __init__(
+        self,
+        road_class: str,
+        speed_kmh: float,
+        base: Mapping[str, Any],
+        *,
+        episodes: int,
+        seed: int,
+        psd: bool,
+        progress: bool,
+        bar: Any,
+    ) -> None:
+        self.key = (road_class, speed_kmh)
+        self.base = base
+        self.episodes, self.seed, self.psd, self.progress = episodes, seed, psd, progress
+        self.result = ConditionResult(road_class=road_class, speed_kmh=speed_kmh)
+        self._bar = bar
+        self._envs: dict[str, Any] = {}
+        self.digests: set[str] = set()
+
+    def kwargs(self, name: str, agent: Any) -> dict[str, Any]:
+        return _env_kwargs(self.base, name, agent, *self.key)
+
+    def show(self, label: str) -> None:
+        """Name the drive under way on the progress bar."""
+        self._bar.set_postfix_str(f"{self.key[0]} {self.key[1]:g} km/h: {label}")
+
+    def rollout(self, label: str, policy: Any, kwargs: Mapping[str, Any]) -> Rollout:
+        """``policy`` over the condition's roads in the env of ``kwargs`` (one drive)."""
+        self.show(label)
+        key = repr(sorted(kwargs.items()))
+        if key not in self._envs:
+            self._envs[key] = env_for(self.episodes, dict(kwargs))
+        r = rollout(policy, self._envs[key], self.seed, record=self.psd)
+        self.digests.add(r.road_digest)
+        self._bar.update(1)
+        return r
+
+    def record(self, name: str, r: Rollout) -> None:
+        """An agent's per-episode metrics (and PSD) from its rollout."""
+        self.result.per_episode[name] = r.metrics
+        if self.psd:
+            self.result.psd[name] = body_acc_psd(r)
+
+    def close(self) -> None:
+        for env in self._envs.values():
+            env.close()
+
+
+class _Driver(Protocol):
+    """How one agent of an evaluation drives a condition: a plain policy, a seed group
+    (each run as a plain policy), or the oracle (solved on the roads, then replayed)."""
+
+    name: str
+    #: Drives per condition (units of the progress bar).
+    drives: int
+
+    def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
+        """Check the agent can drive the condition (ValueError otherwise), before any
+        episode runs; bind it to the env it will drive."""
+
+    def drive(self, cond: _Condition) -> None:
+        """Drive the condition's roads and record the agent's values in its result."""
+
+
+class _PolicyDriver:
+    """A policy with ``predict``, bound to each condition's env before any episode."""
+
+    drives = 1
+
+    def __init__(self, name: str, policy: Any) -> None:
+        self.name, self.policy = name, policy
+        self._bound: dict[tuple[str, float], Any] = {}
+
+    def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
+        cfg = _agent_config(base, self.name, self.policy, road_class, speed_kmh)
+        self._bound[road_class, speed_kmh] = bind_agent(self.name, self.policy, cfg)
+
+    def rollout(self, cond: _Condition) -> Rollout:
+        return cond.rollout(self.name, self._bound[cond.key], cond.kwargs(self.name, self.policy))
+
+    def drive(self, cond: _Condition) -> None:
+        cond.record(self.name, self.rollout(cond))
+
+
+class _SeedGroupDriver:
+    """A :class:`SeedGroup`: each run drives as a plain policy (``NAME/RUN``); the
+    group's values are the mean over its runs on each road, its PSD their mean."""
+
+    def __init__(self, name: str, group: SeedGroup) -> None:
+        self.name = name
+        self.runs = {run: _PolicyDriver(f"{name}/{run}", p) for run, p in group.runs.items()}
+        self.drives = len(self.runs)
+
+    def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
+        for run in self.runs.values():
+            run.prepare(road_class, speed_kmh, base)
+
+    def drive(self, cond: _Condition) -> None:
+        rollouts = {run: driver.rollout(cond) for run, driver in self.runs.items()}
+        runs = {run: r.metrics for run, r in rollouts.items()}
+        cres = cond.result
+        cres.seed_runs[self.name] = runs
+        cres.per_episode[self.name] = seed_group_values(runs)
+        if cond.psd:
+            mean_psd = _mean_psd([body_acc_psd(r) for r in rollouts.values()])
+            if mean_psd is not None:
+                cres.psd[self.name] = mean_psd
+
+
+class _OracleDriver:
+    """The :class:`~roadenv.evaluation.oracle.Oracle`: solved on every road of the
+    condition, its commands replayed through the same env as the other agents drive
+    (so its metrics are the env's own), and the replay checked against the solution."""
+
+    drives = 1
+
+    def __init__(self, name: str, oracle: Oracle) -> None:
+        self.name, self.oracle = name, oracle
+
+    def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
+        cfg = _agent_config(base, self.name, self.oracle, road_class, speed_kmh)
+        try:
+            self.oracle.check(cfg)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"agent {self.name!r}: {exc}") from exc
+
+    def drive(self, cond: _Condition) -> None:
+        cond.show(self.name)
+        kwargs = cond.kwargs(self.name, self.oracle)
+        road, speed = cond.key
+        cres = cond.result
+        cres.oracle = self.oracle.solve(
+            make_config(**kwargs),
+            range(cond.seed, cond.seed + cond.episodes),
+            progress=cond.progress,
+            desc=f"{self.name} {road} {speed:g} km/h",
+        )
+        replay = ReplayPolicy(np.stack([o.actions for o in cres.oracle]))
+        r = cond.rollout(self.name, replay, kwargs)
+        _check_replay(self.name, cres, r.metrics["mean_reward"])
+        cond.record(self.name, r)
+
+
+def _driver(name: str, agent: Any) -> _Driver:
+    """The driver of agent ``name``: an oracle, a seed group or a plain policy."""
+    if isinstance(agent, Oracle):
+        return _OracleDriver(name, agent)
+    if isinstance(agent, SeedGroup):
+        return _SeedGroupDriver(name, agent)
+    return _PolicyDriver(name, agent)
+
+
+def _check_replay(name: str, cres: ConditionResult, replayed: np.ndarray) -> None:
+    """The replayed episodes must pay the reward the oracle optimised (same env, same bits)."""
+    solved = np.array([o.mean_reward for o in cres.oracle])
+    if not np.allclose(replayed, solved, rtol=REPLAY_RTOL, atol=0.0):
+        worst = int(np.argmax(np.abs(replayed - solved)))
+        raise RuntimeError(
+            f"{name} {cres.label}: replaying the commands of road {cres.oracle[worst].seed} "
+            f"gives {replayed[worst]!r} reward per step, the optimisation {solved[worst]!r}"
+        )
+
+
+def _statistics(cres: ConditionResult, order: Sequence[str], seed_resamples: int) -> None:
+    """Every agent's statistics against passive on the same roads; a seed group's
+    aggregation over its runs and its paired comparison with every single-run agent."""
+    ref = cres.per_episode[REFERENCE]
+    for name in order:
+        per = cres.per_episode[name]
+        cres.stats[name] = {
+            m: summarize(per[m], None if name == REFERENCE else ref[m]) for m in METRICS
+        }
+    for name, runs in cres.seed_runs.items():
+        cres.seed_stats[name] = seed_group_stats(runs, seed_resamples)
+        others = {
+            o: cres.per_episode[o]["mean_reward"]
+            for o in order
+            if o not in cres.seed_runs and "mean_reward" in cres.per_episode.get(o, {})
+        }
+        cres.seed_versus[name] = seed_group_versus(runs, others, seed_resamples)
+
+
+def _check_common_roads(cond: _Condition) -> None:
+    """Record whether every agent drove the same roads; warn if not."""
+    cres = cond.result
+    cres.roads_match = len(cond.digests) == 1
+    if not cres.roads_match:
+        warnings.warn(
+            f"condition {cres.road_class} {cres.speed_kmh:g} km/h: agents drove different "
+            "roads (their env options change the road buffer); paired statistics are not "
+            "common-random-number comparisons",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+
+
+# --- the evaluation --------------------------------------------------------------------
+def _agent_pool(agents: Mapping[str, Any], base: Mapping[str, Any]) -> dict[str, Any]:
+    """Name -> agent, passive first (nominal passive dampers of the evaluated car, added
+    if absent); ValueError for an agent that cannot be driven."""
+    pool: dict[str, Any] = {}
+    if REFERENCE not in agents:
+        # Nominal passive dampers of the evaluated car (its c_min/c_max map the action).
+        pool[REFERENCE] = make_agent(REFERENCE, make_config(**base))
+    for name, agent in agents.items():
+        if not isinstance(agent, (Oracle, SeedGroup)) and not callable(
+            getattr(agent, "predict", None)
+        ):
+            raise ValueError(f"agent {name!r} has no predict(observation, ...) method")
+        pool[str(name)] = agent
+    oracles = [n for n, a in pool.items() if isinstance(a, Oracle)]
+    if len(oracles) > 1:
+        raise ValueError(f"at most one oracle per evaluation, got {', '.join(oracles)}")
+    if isinstance(pool[REFERENCE], SeedGroup):
+        raise ValueError(f"the reference {REFERENCE!r} must be one agent, not a seed group")
+    return {REFERENCE: pool[REFERENCE], **{n: a for n, a in pool.items() if n != REFERENCE}}
 
 
 def evaluate(
@@ -375,126 +608,45 @@ def evaluate(
     clash = sorted(set(base) & set(CONDITION_KEYS))
     if clash:
         raise ValueError(f"env_options must not set {', '.join(clash)}: the conditions set them")
-    pool: dict[str, Any] = {}
-    if REFERENCE not in agents:
-        # Nominal passive dampers of the evaluated car (its c_min/c_max map the action).
-        pool[REFERENCE] = make_agent(REFERENCE, make_config(**base))
-    for name, agent in agents.items():
-        if not isinstance(agent, (Oracle, SeedGroup)) and not callable(
-            getattr(agent, "predict", None)
-        ):
-            raise ValueError(f"agent {name!r} has no predict(observation, ...) method")
-        pool[str(name)] = agent
-    oracles = [n for n, a in pool.items() if isinstance(a, Oracle)]
-    if len(oracles) > 1:
-        raise ValueError(f"at most one oracle per evaluation, got {', '.join(oracles)}")
-    if REFERENCE in pool and isinstance(pool[REFERENCE], SeedGroup):
-        raise ValueError(f"the reference {REFERENCE!r} must be one agent, not a seed group")
+    pool = _agent_pool(agents, base)
     if active_bound is not None and not callable(active_bound):
         raise ValueError("active_bound must be a function (road_class, speed_kmh, config)")
-    order = [REFERENCE] + [n for n in pool if n != REFERENCE]
-    drivers = {name: _drivers(name, pool[name]) for name in order}
+    order = list(pool)
+    drivers = [_driver(name, agent) for name, agent in pool.items()]
     # Validate every env configuration and binding before running anything; the agents
     # bound here (to the config of the env they will drive) are the ones that run.
-    bound: dict[tuple[str, float, str, str | None], Any] = {}
     for cls, v in conds:
         shared = make_config(**base, **road_options(cls), speed_kmh=v)
         if shared.road_file is not None:
             measured_road(shared)  # the file, and the obstacles on it
-        for name in order:
-            for run, label, policy in drivers[name]:
-                try:
-                    cfg = make_config(**_env_kwargs(base, label, policy, cls, v))
-                except TypeError as exc:
-                    raise ValueError(f"agent {label!r}: {exc}") from exc
-                if isinstance(policy, Oracle):
-                    try:
-                        policy.check(cfg)
-                    except (TypeError, ValueError) as exc:
-                        raise ValueError(f"agent {label!r}: {exc}") from exc
-                else:
-                    bound[cls, v, name, run] = bind_agent(label, policy, cfg)
+        for driver in drivers:
+            driver.prepare(cls, v, base)
 
     from tqdm.auto import tqdm
 
     results: list[ConditionResult] = []
-    n_drives = sum(len(d) for d in drivers.values())
+    n_drives = sum(d.drives for d in drivers)
     bar = tqdm(total=len(conds) * n_drives, disable=not progress, unit="agent", desc="evaluate")
     try:
         for cls, v in conds:
-            cres = ConditionResult(road_class=cls, speed_kmh=v)
-            envs: dict[str, Any] = {}
-            digests: set[str] = set()
-            for name in order:
-                runs: dict[str, dict[str, np.ndarray]] = {}
-                psds: list[tuple[np.ndarray, np.ndarray]] = []
-                for run, label, policy in drivers[name]:
-                    bar.set_postfix_str(f"{cls} {v:g} km/h: {label}")
-                    kwargs = _env_kwargs(base, label, policy, cls, v)
-                    key = repr(sorted(kwargs.items()))
-                    if key not in envs:
-                        envs[key] = env_for(episodes, kwargs)
-                    if isinstance(policy, Oracle):
-                        cres.oracle = policy.solve(
-                            make_config(**kwargs),
-                            range(seed, seed + episodes),
-                            progress=progress,
-                            desc=f"{name} {cls} {v:g} km/h",
-                        )
-                        agent = ReplayPolicy(np.stack([o.actions for o in cres.oracle]))
-                    else:
-                        agent = bound[cls, v, name, run]
-                    r = rollout(agent, envs[key], seed, record=psd)
-                    if isinstance(policy, Oracle):
-                        _check_replay(name, cres, r.metrics["mean_reward"])
-                    digests.add(r.road_digest)
-                    if run is None:
-                        cres.per_episode[name] = r.metrics
-                        if psd:
-                            cres.psd[name] = body_acc_psd(r)
-                    else:
-                        runs[run] = r.metrics
-                        if psd:
-                            psds.append(body_acc_psd(r))
-                    bar.update(1)
-                if runs:
-                    cres.seed_runs[name] = runs
-                    cres.per_episode[name] = seed_group_values(runs)
-                    mean_psd = _mean_psd(psds) if psds else None
-                    if mean_psd is not None:
-                        cres.psd[name] = mean_psd
-            for env in envs.values():
-                env.close()
-            cres.roads_match = len(digests) == 1
-            if not cres.roads_match:
-                warnings.warn(
-                    f"condition {cls} {v:g} km/h: agents drove different roads (their env "
-                    "options change the road buffer); paired statistics are not "
-                    "common-random-number comparisons",
-                    RuntimeWarning,
-                    stacklevel=2,
-                )
-            ref = cres.per_episode[REFERENCE]
-            for name in order:
-                per = cres.per_episode[name]
-                cres.stats[name] = {
-                    m: summarize(per[m], None if name == REFERENCE else ref[m]) for m in METRICS
-                }
-            for name, runs in cres.seed_runs.items():
-                cres.seed_stats[name] = seed_group_stats(runs, seed_resamples)
-                others = {
-                    o: cres.per_episode[o]["mean_reward"]
-                    for o in order
-                    if o not in cres.seed_runs and "mean_reward" in cres.per_episode.get(o, {})
-                }
-                cres.seed_versus[name] = seed_group_versus(runs, others, seed_resamples)
+            cond = _Condition(
+                cls, v, base, episodes=episodes, seed=seed, psd=psd, progress=progress, bar=bar
+            )
+            try:
+                for driver in drivers:
+                    driver.drive(cond)
+            finally:
+                cond.close()
+            _check_common_roads(cond)
+            _statistics(cond.result, order, seed_resamples)
             if active_bound is not None and not is_road_file(cls):  # an ISO spectrum's limit
-                cres.active_bound_reward = float(
+                cond.result.active_bound_reward = float(
                     active_bound(cls, v, make_config(**base, road_class=cls, speed_kmh=v))
                 )
-            results.append(cres)
+            results.append(cond.result)
     finally:
         bar.close()
+    oracles = [name for name, agent in pool.items() if isinstance(agent, Oracle)]
     return EvaluationResult(
         conditions=results,
         agents=order,
@@ -507,14 +659,3 @@ def evaluate(
             name: tuple(agent.runs) for name, agent in pool.items() if isinstance(agent, SeedGroup)
         },
     )
-
-
-def _check_replay(name: str, cres: ConditionResult, replayed: np.ndarray) -> None:
-    """The replayed episodes must pay the reward the oracle optimised (same env, same bits)."""
-    solved = np.array([o.mean_reward for o in cres.oracle])
-    if not np.allclose(replayed, solved, rtol=REPLAY_RTOL, atol=0.0):
-        worst = int(np.argmax(np.abs(replayed - solved)))
-        raise RuntimeError(
-            f"{name} {cres.label}: replaying the commands of road {cres.oracle[worst].seed} "
-            f"gives {replayed[worst]!r} reward per step, the optimisation {solved[worst]!r}"
-        )
