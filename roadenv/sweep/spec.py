@@ -462,58 +462,6 @@ def _choice(where: str, v: Any, choices: Sequence[str]) -> str:
     return str(v)
 
 
-def _key_default(
-    src: str, key: str, hyper: dict[str, Any], env_defaults: dict[str, Any]
-) -> tuple[Any, bool]:
-    """(default, takes-a-list) of a swept key; SpecError for an unknown or unsweepable key."""
-    if key.startswith("env."):
-        parts = key.split(".")[1:]
-        if len(parts) == 2 and parts[0] in _NESTED_ENV:
-            table = env_defaults[parts[0]]
-            if parts[1] not in table:
-                raise SpecError(
-                    f"{src}: unknown key {key!r}; valid env.{parts[0]} fields: {', '.join(table)}"
-                )
-            return table[parts[1]], False
-        if len(parts) != 1 or parts[0] not in env_defaults or parts[0] in _NESTED_ENV:
-            opts = [f"env.{k}" for k in env_defaults if k not in _NESTED_ENV]
-            raise SpecError(
-                f"{src}: unknown key {key!r}; valid env keys: {', '.join(opts)}, "
-                "env.reward.FIELD, env.vehicle.FIELD"
-            )
-        return env_defaults[parts[0]], parts[0] in _TUPLE_ENV
-    if key in RUN_KEYS:
-        raise SpecError(
-            f"{src}: {key!r} says how a trial is watched and cannot be swept; set it in [train]"
-        )
-    if key == "seed":
-        raise SpecError(f"{src}: seeds are swept by the top-level 'seeds' list, not as a key")
-    if key == "action_repeat":
-        raise SpecError(
-            f"{src}: 'action_repeat' cannot be swept: a trial's budget counts the policy's "
-            "decisions, action_repeat env steps each, so trials with different values would "
-            "train on unequal budgets; set it in [train]"
-        )
-    if key in ("algo", "preset"):
-        return "", False
-    if key in ("timesteps", "n_envs"):
-        return 1, False
-    if key in hyper:
-        return hyper[key], False
-    residual = _residual_defaults()
-    if key.startswith(f"{RESIDUAL}.") and key.split(".", 1)[1] in residual:
-        return residual[key.split(".", 1)[1]], False
-    valid = [
-        *CONFIG_KEYS,
-        *hyper,
-        *(f"{RESIDUAL}.{f}" for f in residual),
-        "env.OPTION",
-        "env.reward.FIELD",
-        "env.vehicle.FIELD",
-    ]
-    raise SpecError(f"{src}: unknown key {key!r}; valid keys: {', '.join(valid)}")
-
-
 def _env_table(where: str, table: Any, env_defaults: dict[str, Any]) -> dict[str, Any]:
     """The ``[train.env]`` table, checked and typed (sub-tables ``reward`` and ``vehicle``)."""
     if not isinstance(table, dict):
@@ -573,6 +521,289 @@ def _axis(where: str, key: str, raw: Any, default: Any) -> Axis:
     return Axis(key, low=lo, high=hi, log=log, integer=integer)
 
 
+@dataclass(frozen=True)
+class _Keys:
+    """What a spec's keys may name, each with its default (which types its values):
+    the preset hyperparameters, the RoadRide-v0 options, the residual section's fields."""
+
+    hyper: dict[str, Any]
+    env: dict[str, Any]
+    residual: dict[str, Any]
+
+    @classmethod
+    def load(cls) -> _Keys:
+        hyper: dict[str, Any] = {}
+        for defaults in _hyperparameter_defaults().values():
+            for k, v in defaults.items():
+                if k in hyper and type(hyper[k]) is not type(v):
+                    hyper[k] = None  # typed differently by PPO and SAC: checked by the preset
+                else:
+                    hyper.setdefault(k, v)
+        return cls(hyper=hyper, env=_env_defaults(), residual=_residual_defaults())
+
+    def swept(self, src: str, key: str) -> tuple[Any, bool]:
+        """(default, takes-a-list) of a swept key; SpecError for an unknown or
+        unsweepable key."""
+        if key.startswith("env."):
+            return self._env_key(src, key)
+        if key in RUN_KEYS:
+            raise SpecError(
+                f"{src}: {key!r} says how a trial is watched and cannot be swept; set it in [train]"
+            )
+        if key == "seed":
+            raise SpecError(f"{src}: seeds are swept by the top-level 'seeds' list, not as a key")
+        if key == "action_repeat":
+            raise SpecError(
+                f"{src}: 'action_repeat' cannot be swept: a trial's budget counts the policy's "
+                "decisions, action_repeat env steps each, so trials with different values would "
+                "train on unequal budgets; set it in [train]"
+            )
+        if key in ("algo", "preset"):
+            return "", False
+        if key in ("timesteps", "n_envs"):
+            return 1, False
+        if key in self.hyper:
+            return self.hyper[key], False
+        field_name = key.split(".", 1)[1] if key.startswith(f"{RESIDUAL}.") else None
+        if field_name in self.residual:
+            return self.residual[field_name], False
+        valid = [
+            *CONFIG_KEYS,
+            *self.hyper,
+            *(f"{RESIDUAL}.{f}" for f in self.residual),
+            "env.OPTION",
+            "env.reward.FIELD",
+            "env.vehicle.FIELD",
+        ]
+        raise SpecError(f"{src}: unknown key {key!r}; valid keys: {', '.join(valid)}")
+
+    def _env_key(self, src: str, key: str) -> tuple[Any, bool]:
+        parts = key.split(".")[1:]
+        if len(parts) == 2 and parts[0] in _NESTED_ENV:
+            table = self.env[parts[0]]
+            if parts[1] not in table:
+                raise SpecError(
+                    f"{src}: unknown key {key!r}; valid env.{parts[0]} fields: {', '.join(table)}"
+                )
+            return table[parts[1]], False
+        if len(parts) != 1 or parts[0] not in self.env or parts[0] in _NESTED_ENV:
+            opts = [f"env.{k}" for k in self.env if k not in _NESTED_ENV]
+            raise SpecError(
+                f"{src}: unknown key {key!r}; valid env keys: {', '.join(opts)}, "
+                "env.reward.FIELD, env.vehicle.FIELD"
+            )
+        return self.env[parts[0]], parts[0] in _TUPLE_ENV
+
+
+def _top_level(src: str, doc: Mapping[str, Any]) -> dict[str, Any]:
+    """The spec's top-level keys: the seeds and how trials are searched and scheduled."""
+    from roadenv.training.config import MAX_SEED
+
+    _unknown(src, list(doc), SPEC_KEYS)
+    seeds_raw = doc.get("seeds", [0])
+    if not isinstance(seeds_raw, list) or not seeds_raw:
+        raise SpecError(f"{src}: seeds must be a non-empty list of integers, got {seeds_raw!r}")
+    seeds = tuple(_int(f"{src}: seeds", s, 0, MAX_SEED) for s in seeds_raw)
+    if len(set(seeds)) != len(seeds):
+        raise SpecError(f"{src}: seeds must be distinct, got {list(seeds)}")
+    search = _choice(f"{src}: search", doc.get("search", "grid"), SEARCHES)
+    samples = _int(f"{src}: samples", doc.get("samples", 1), 1)
+    if search == "grid" and samples != 1:
+        raise SpecError(
+            f"{src}: samples applies to search = 'random' or 'optuna'; a grid runs every "
+            f"combination once per seed (got samples = {samples})"
+        )
+    return {
+        "seeds": seeds,
+        "search": search,
+        "samples": samples,
+        "metric": _choice(f"{src}: metric", doc.get("metric", "reward"), list(METRICS)),
+        "scheduler": _choice(f"{src}: scheduler", doc.get("scheduler", "fifo"), SCHEDULERS),
+        "search_seed": _int(f"{src}: search_seed", doc.get("search_seed", 0), 0),
+    }
+
+
+def _asha_table(src: str, asha: Any, scheduler: str) -> dict[str, Any]:
+    """``[asha]``: the grace period and the reduction factor of ASHA."""
+    if not isinstance(asha, dict):
+        raise SpecError(f"{src}: [asha] must be a table")
+    if asha and scheduler != "asha":
+        raise SpecError(f"{src}: [asha] is given but scheduler = {scheduler!r}")
+    _unknown(f"{src}: [asha]", list(asha), ASHA_KEYS)
+    grace = asha.get("grace_period")
+    return {
+        "grace_period": None if grace is None else _int(f"{src}: asha.grace_period", grace, 1),
+        "reduction_factor": _int(
+            f"{src}: asha.reduction_factor", asha.get("reduction_factor", 2), 2
+        ),
+    }
+
+
+def _baselines(src: str, value: Any) -> list[str]:
+    """``train.baselines``: ``"auto"`` or a list of law names."""
+    names = [value] if isinstance(value, str) else value
+    if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+        raise SpecError(f"{src}: train.baselines must be 'auto' or a list of law names")
+    from agents import check_agent_name
+
+    for n in names:
+        if n != "auto":
+            try:
+                check_agent_name(n)
+            except ValueError as exc:
+                raise SpecError(f"{src}: train.baselines: {exc}") from exc
+    return names
+
+
+def _train_value(src: str, k: str, v: Any, keys: _Keys) -> Any:
+    """One key of ``[train]`` (not ``env`` or ``preset_file``), checked and typed."""
+    where = f"{src}: train.{k}"
+    if k == "seed":
+        raise SpecError(f"{where}: give the seeds as the top-level 'seeds' list")
+    if k in ("algo", "preset"):
+        if not isinstance(v, str):
+            raise SpecError(f"{where} must be a string, got {v!r}")
+        return v
+    if k in ("timesteps", "n_envs"):
+        return _int(where, v, 1)
+    if k in ("checkpoint_freq", "eval_freq", "eval_seed"):
+        return _int(where, v, 0)
+    if k in ("eval_val_episodes", "eval_episodes"):
+        return _int(where, v, 1)
+    if k == "baselines":
+        return _baselines(src, v)
+    if k == RESIDUAL:
+        if not isinstance(v, dict):
+            raise SpecError(f"{src}: [train.residual] must be a table of its fields")
+        _unknown(f"{src}: [train.residual]", list(v), list(keys.residual))
+        return {f: _coerce(f"{where}.{f}", x, keys.residual[f]) for f, x in v.items()}
+    if k in keys.hyper:
+        return _coerce(where, v, keys.hyper[k])
+    valid = [*CONFIG_KEYS, PRESET_FILE, *RUN_KEYS, "env", RESIDUAL, *keys.hyper]
+    raise SpecError(f"{src}: unknown key 'train.{k}'; valid keys: {', '.join(valid)}")
+
+
+def _train_table(
+    src: str, raw: Any, keys: _Keys, presets: Mapping[str, Any] | None
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """``[train]``: (its keys, its ``env`` table, the presets of its ``preset_file``)."""
+    if not isinstance(raw, dict):
+        raise SpecError(f"{src}: [train] must be a table")
+    train: dict[str, Any] = {}
+    env: dict[str, Any] = {}
+    file_presets = dict(presets or {})
+    for k, v in raw.items():
+        if k == PRESET_FILE:
+            if not isinstance(v, str):
+                raise SpecError(f"{src}: train.{k} must be a path, got {v!r}")
+            if presets is None:
+                from roadenv.training.preset_file import load_preset_file
+
+                try:
+                    file_presets = load_preset_file(Path(src).parent / v)
+                except ValueError as exc:
+                    raise SpecError(f"{src}: train.{k}: {exc}") from exc
+        elif k == "env":
+            env = _env_table(src, v, keys.env)
+        else:
+            train[k] = _train_value(src, k, v, keys)
+    return train, env, file_presets
+
+
+def _check_not_fixed(
+    src: str, key: str, table: str, train: Mapping[str, Any], env: Mapping[str, Any]
+) -> None:
+    """SpecError if swept ``key`` is also set in ``[train]`` (or its tables)."""
+    if key.startswith("env."):
+        node: Any = env
+        for p in key.split(".")[1:]:
+            if not isinstance(node, dict) or p not in node:
+                return
+            node = node[p]
+        raise SpecError(f"{src}: {key!r} is both set in [train.env] and swept in [{table}]")
+    if key.startswith(f"{RESIDUAL}.") and key.split(".", 1)[1] in train.get(RESIDUAL, {}):
+        raise SpecError(f"{src}: {key!r} is both set in [train.residual] and swept in [{table}]")
+    if key in train:
+        raise SpecError(f"{src}: {key!r} is both set in [train] and swept in [{table}]")
+
+
+def _grid_table(
+    src: str, raw: Any, keys: _Keys, train: Mapping[str, Any], env: Mapping[str, Any]
+) -> dict[str, tuple[Any, ...]]:
+    """``[grid]``: swept key -> its values, typed."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise SpecError(f"{src}: [grid] must be a table of KEY = [values]")
+    if not raw:
+        raise SpecError(f"{src}: [grid] is empty: give at least one KEY = [values]")
+    grid: dict[str, tuple[Any, ...]] = {}
+    for key, vals in raw.items():
+        default, list_ok = keys.swept(src, key)
+        if not isinstance(vals, list):
+            raise SpecError(f"{src}: [grid] {key!r} must be a list of values, got {vals!r}")
+        if not vals:
+            raise SpecError(f"{src}: [grid] {key!r} is empty: the grid has no configuration")
+        _check_not_fixed(src, key, "grid", train, env)
+        grid[key] = tuple(_coerce(f"{src}: [grid] {key!r}", v, default, list_ok) for v in vals)
+        if len(set(map(repr, grid[key]))) != len(grid[key]):
+            raise SpecError(f"{src}: [grid] {key!r} lists a value twice: {vals!r}")
+    return grid
+
+
+def _space_table(
+    src: str,
+    raw: Any,
+    keys: _Keys,
+    train: Mapping[str, Any],
+    env: Mapping[str, Any],
+    *,
+    search: str,
+    grid: Mapping[str, Any],
+) -> dict[str, Axis]:
+    """``[space]``: swept key -> its sampled axis, typed."""
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise SpecError(f"{src}: [space] must be a table of KEY = {{ low, high }} axes")
+    if not raw:
+        raise SpecError(f"{src}: [space] is empty: give at least one axis")
+    space: dict[str, Axis] = {}
+    for key, value in raw.items():
+        default, list_ok = keys.swept(src, key)
+        if key in grid:
+            raise SpecError(f"{src}: {key!r} is both in [grid] and in [space]")
+        _check_not_fixed(src, key, "space", train, env)
+        ax = _axis(src, key, value, default)
+        if ax.values is not None:
+            where = f"{src}: [space] {key!r}"
+            ax = dataclasses.replace(
+                ax, values=tuple(_coerce(where, v, default, list_ok) for v in ax.values)
+            )
+            if search == "optuna" and not all(
+                isinstance(v, (str, int, float, bool)) for v in ax.ends()
+            ):
+                raise SpecError(
+                    f"{where}: optuna takes single values (numbers, strings, booleans) as "
+                    "categorical values, not lists"
+                )
+        space[key] = ax
+    return space
+
+
+def _check_search(src: str, search: str, grid: Mapping[str, Any], space: Mapping[str, Any]) -> None:
+    """The axes a search needs: a grid none of [space]; random and optuna a [space]."""
+    if search == "grid" and space:
+        raise SpecError(f"{src}: [space] is sampled by search = 'random' or 'optuna', not 'grid'")
+    if search != "grid" and not space:
+        raise SpecError(f"{src}: search = {search!r} needs a [space] of axes to sample")
+    if search == "optuna" and grid:
+        raise SpecError(
+            f"{src}: optuna proposes every value; give the [grid] axes as [space] "
+            "axes with values = [...]"
+        )
+
+
 def parse_spec(
     document: Mapping[str, Any],
     source: str = "spec",
@@ -592,193 +823,18 @@ def parse_spec(
     Raises:
         SpecError: one line naming ``source``, the key and what is valid.
     """
-    from roadenv.training.config import MAX_SEED
-
     src = str(source)
     doc = dict(document)
-    _unknown(src, list(doc), SPEC_KEYS)
-    seeds_raw = doc.get("seeds", [0])
-    if not isinstance(seeds_raw, list) or not seeds_raw:
-        raise SpecError(f"{src}: seeds must be a non-empty list of integers, got {seeds_raw!r}")
-    seeds = tuple(_int(f"{src}: seeds", s, 0, MAX_SEED) for s in seeds_raw)
-    if len(set(seeds)) != len(seeds):
-        raise SpecError(f"{src}: seeds must be distinct, got {list(seeds)}")
-    search = _choice(f"{src}: search", doc.get("search", "grid"), SEARCHES)
-    scheduler = _choice(f"{src}: scheduler", doc.get("scheduler", "fifo"), SCHEDULERS)
-    metric = _choice(f"{src}: metric", doc.get("metric", "reward"), list(METRICS))
-    samples = _int(f"{src}: samples", doc.get("samples", 1), 1)
-    if search == "grid" and samples != 1:
-        raise SpecError(
-            f"{src}: samples applies to search = 'random' or 'optuna'; a grid runs every "
-            f"combination once per seed (got samples = {samples})"
-        )
-    search_seed = _int(f"{src}: search_seed", doc.get("search_seed", 0), 0)
-
-    asha = doc.get("asha", {})
-    if not isinstance(asha, dict):
-        raise SpecError(f"{src}: [asha] must be a table")
-    if asha and scheduler != "asha":
-        raise SpecError(f"{src}: [asha] is given but scheduler = {scheduler!r}")
-    _unknown(f"{src}: [asha]", list(asha), ASHA_KEYS)
-    grace = asha.get("grace_period")
-    if grace is not None:
-        grace = _int(f"{src}: asha.grace_period", grace, 1)
-    reduction = _int(f"{src}: asha.reduction_factor", asha.get("reduction_factor", 2), 2)
-
-    hyper_by_algo = _hyperparameter_defaults()
-    hyper: dict[str, Any] = {}
-    for d in hyper_by_algo.values():
-        for k, v in d.items():
-            if k in hyper and type(hyper[k]) is not type(v):
-                hyper[k] = None  # typed differently by PPO and SAC: checked by the preset
-            else:
-                hyper.setdefault(k, v)
-    env_defaults = _env_defaults()
-
-    train_raw = doc.get("train", {})
-    if not isinstance(train_raw, dict):
-        raise SpecError(f"{src}: [train] must be a table")
-    train: dict[str, Any] = {}
-    env: dict[str, Any] = {}
-    file_presets = dict(presets or {})
-    for k, v in train_raw.items():
-        if k == PRESET_FILE:
-            if not isinstance(v, str):
-                raise SpecError(f"{src}: train.{k} must be a path, got {v!r}")
-            if presets is None:
-                from roadenv.training.preset_file import load_preset_file
-
-                try:
-                    file_presets = load_preset_file(Path(src).parent / v)
-                except ValueError as exc:
-                    raise SpecError(f"{src}: train.{k}: {exc}") from exc
-        elif k == "env":
-            env = _env_table(src, v, env_defaults)
-        elif k == "seed":
-            raise SpecError(f"{src}: train.seed: give the seeds as the top-level 'seeds' list")
-        elif k in ("algo", "preset"):
-            if not isinstance(v, str):
-                raise SpecError(f"{src}: train.{k} must be a string, got {v!r}")
-            train[k] = v
-        elif k in ("timesteps", "n_envs", "checkpoint_freq", "eval_freq"):
-            train[k] = _int(f"{src}: train.{k}", v, 1 if k in ("timesteps", "n_envs") else 0)
-        elif k in ("eval_val_episodes", "eval_episodes"):
-            train[k] = _int(f"{src}: train.{k}", v, 1)
-        elif k == "eval_seed":
-            train[k] = _int(f"{src}: train.{k}", v, 0)
-        elif k == "baselines":
-            names = [v] if isinstance(v, str) else v
-            if (
-                not isinstance(names, list)
-                or not names
-                or not all(isinstance(n, str) for n in names)
-            ):
-                raise SpecError(f"{src}: train.baselines must be 'auto' or a list of law names")
-            from agents import check_agent_name
-
-            for n in names:
-                if n != "auto":
-                    try:
-                        check_agent_name(n)
-                    except ValueError as exc:
-                        raise SpecError(f"{src}: train.baselines: {exc}") from exc
-            train[k] = names
-        elif k == RESIDUAL:
-            defaults = _residual_defaults()
-            if not isinstance(v, dict):
-                raise SpecError(f"{src}: [train.residual] must be a table of its fields")
-            _unknown(f"{src}: [train.residual]", list(v), list(defaults))
-            train[k] = {
-                f: _coerce(f"{src}: train.residual.{f}", x, defaults[f]) for f, x in v.items()
-            }
-        elif k in hyper:
-            train[k] = _coerce(f"{src}: train.{k}", v, hyper[k])
-        else:
-            valid = [*CONFIG_KEYS, PRESET_FILE, *RUN_KEYS, "env", RESIDUAL, *hyper]
-            raise SpecError(f"{src}: unknown key 'train.{k}'; valid keys: {', '.join(valid)}")
-
-    def check_not_fixed(key: str, table: str) -> None:
-        if key.startswith("env."):
-            parts = key.split(".")[1:]
-            node: Any = env
-            for p in parts:
-                if not isinstance(node, dict) or p not in node:
-                    return
-                node = node[p]
-            raise SpecError(f"{src}: {key!r} is both set in [train.env] and swept in [{table}]")
-        if key.startswith(f"{RESIDUAL}.") and key.split(".", 1)[1] in train.get(RESIDUAL, {}):
-            raise SpecError(
-                f"{src}: {key!r} is both set in [train.residual] and swept in [{table}]"
-            )
-        if key in train:
-            raise SpecError(f"{src}: {key!r} is both set in [train] and swept in [{table}]")
-
-    grid_raw = doc.get("grid")
-    grid: dict[str, tuple[Any, ...]] = {}
-    if grid_raw is not None:
-        if not isinstance(grid_raw, dict):
-            raise SpecError(f"{src}: [grid] must be a table of KEY = [values]")
-        if not grid_raw:
-            raise SpecError(f"{src}: [grid] is empty: give at least one KEY = [values]")
-        for key, vals in grid_raw.items():
-            default, list_ok = _key_default(src, key, hyper, env_defaults)
-            if not isinstance(vals, list):
-                raise SpecError(f"{src}: [grid] {key!r} must be a list of values, got {vals!r}")
-            if not vals:
-                raise SpecError(f"{src}: [grid] {key!r} is empty: the grid has no configuration")
-            check_not_fixed(key, "grid")
-            grid[key] = tuple(_coerce(f"{src}: [grid] {key!r}", v, default, list_ok) for v in vals)
-            if len(set(map(repr, grid[key]))) != len(grid[key]):
-                raise SpecError(f"{src}: [grid] {key!r} lists a value twice: {vals!r}")
-
-    space_raw = doc.get("space")
-    space: dict[str, Axis] = {}
-    if space_raw is not None:
-        if not isinstance(space_raw, dict):
-            raise SpecError(f"{src}: [space] must be a table of KEY = {{ low, high }} axes")
-        if not space_raw:
-            raise SpecError(f"{src}: [space] is empty: give at least one axis")
-        for key, raw in space_raw.items():
-            default, list_ok = _key_default(src, key, hyper, env_defaults)
-            if key in grid:
-                raise SpecError(f"{src}: {key!r} is both in [grid] and in [space]")
-            check_not_fixed(key, "space")
-            ax = _axis(src, key, raw, default)
-            if ax.values is not None:
-                ax = dataclasses.replace(
-                    ax,
-                    values=tuple(
-                        _coerce(f"{src}: [space] {key!r}", v, default, list_ok) for v in ax.values
-                    ),
-                )
-                if search == "optuna" and not all(
-                    isinstance(v, (str, int, float, bool)) for v in ax.ends()
-                ):
-                    raise SpecError(
-                        f"{src}: [space] {key!r}: optuna takes single values (numbers, "
-                        "strings, booleans) as categorical values, not lists"
-                    )
-            space[key] = ax
-
-    if search == "grid" and space:
-        raise SpecError(f"{src}: [space] is sampled by search = 'random' or 'optuna', not 'grid'")
-    if search != "grid" and not space:
-        raise SpecError(f"{src}: search = {search!r} needs a [space] of axes to sample")
-    if search == "optuna" and grid:
-        raise SpecError(
-            f"{src}: optuna proposes every value; give the [grid] axes as [space] "
-            "axes with values = [...]"
-        )
-
+    top = _top_level(src, doc)
+    asha = _asha_table(src, doc.get("asha", {}), top["scheduler"])
+    keys = _Keys.load()
+    train, env, file_presets = _train_table(src, doc.get("train", {}), keys, presets)
+    grid = _grid_table(src, doc.get("grid"), keys, train, env)
+    space = _space_table(src, doc.get("space"), keys, train, env, search=top["search"], grid=grid)
+    _check_search(src, top["search"], grid, space)
     spec = SweepSpec(
-        seeds=seeds,
-        search=search,
-        samples=samples,
-        metric=metric,
-        scheduler=scheduler,
-        search_seed=search_seed,
-        grace_period=grace,
-        reduction_factor=reduction,
+        **top,
+        **asha,
         train=train,
         env=env,
         grid=grid,
