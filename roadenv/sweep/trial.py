@@ -2,12 +2,12 @@
 
 :func:`run_trial` is the Ray Tune function trainable. It builds the trial's
 :class:`~roadenv.training.TrainConfig` and :class:`~roadenv.training.RunOptions`
-from the spec (:meth:`~roadenv.sweep.spec.SweepSpec.build`), trains with
-:func:`roadenv.training.train` in ``OUT/trials/NAME`` (its own run directory, with
-its config, model, checkpoints, learning curve and evaluation, as ``train.py``
-writes them), reports every periodic validation to Ray Tune (what ASHA and optuna
-rank), evaluates the policy on the test roads with
-:func:`roadenv.training.evaluation.evaluate_run`, and writes ``trial.json``.
+from the spec (:meth:`~roadenv.sweep.spec.SweepSpec.build`), trains and evaluates
+with :func:`roadenv.training.train_and_evaluate`, as ``train.py`` does, in
+``OUT/trials/NAME`` (its own run directory, with its config, model, checkpoints,
+learning curve and evaluation on the test roads, as ``train.py`` writes them),
+reports every periodic validation to Ray Tune (what ASHA and optuna rank), and
+writes ``trial.json``.
 
 Faults:
 
@@ -199,11 +199,8 @@ def _train_and_evaluate(
     report: Any,
 ) -> None:
     """Train (or resume) the run in ``run``, evaluate it, and fill ``record`` in."""
-    from roadenv.training import train
     from roadenv.training.checkpoint import CHECKPOINT_DIR, LATEST
-    from roadenv.training.cli import _reward_label
-    from roadenv.training.evaluation import evaluate_run
-    from roadenv.training.plots import plot_learning_curve
+    from roadenv.training.train_and_evaluate import train_and_evaluate
 
     cfg, opts = spec.build(trial.point, trial.seed)
     column = METRICS[spec.metric][0]
@@ -224,7 +221,7 @@ def _train_and_evaluate(
             flush=True,
         )
         command = f"roadenv sweep {spec.source} --out {run.parent.parent} (trial {trial.name})"
-        result = train(
+        outcome = train_and_evaluate(
             cfg,
             opts,
             run,
@@ -233,23 +230,18 @@ def _train_and_evaluate(
             command=command,
             log=log,
             on_validation=on_validation,
+            title=f"{cfg.algo.upper()} ({cfg.preset.name}, seed {cfg.seed}), sweep trial {trial.name}",
+            # A trial whose training finished before its evaluation did is evaluated now.
+            reevaluate=True,
         )
-        if not result.completed:
-            raise RuntimeError(
-                f"training stopped by signal {result.interrupted} at {result.num_timesteps} steps"
-            )
-        title = f"{cfg.algo.upper()} ({cfg.preset.name}, seed {cfg.seed}), sweep trial {trial.name}"
-        custom = cfg.env_kwargs.get("reward")
-        ylabel = _reward_label(custom)
-        plot_learning_curve(run, title=title, ylabel=ylabel)
-        res, check = evaluate_run(run, cfg, opts, log=log)
-        if check is not None and not custom:
-            refs = {
-                "passive": check.reward_passive,
-                check.best_classical: check.reward_best_classical,
-            }
-            plot_learning_curve(run, title=title, references=refs, ylabel=ylabel)
         log.flush()
+    result, res = outcome.training, outcome.evaluation
+    if not result.completed:
+        raise RuntimeError(
+            f"training stopped by signal {result.interrupted} at {result.num_timesteps} steps"
+        )
+    if res is None:  # a spec's trials evaluate on eval_episodes >= 1 roads
+        raise RuntimeError(f"trial {trial.name} was not evaluated")
     record.update(_evaluation_record(res, cfg.algo))
     record.update(
         status="ok",

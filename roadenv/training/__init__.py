@@ -34,6 +34,7 @@ from roadenv.training.presets import (
     get_preset,
 )
 from roadenv.training.run import RunDirError, TrainResult, train
+from roadenv.training.train_and_evaluate import RunReport, train_and_evaluate
 
 __all__ = [
     "DEFAULT_PRESET",
@@ -48,6 +49,7 @@ __all__ = [
     "ResidualPreset",
     "RunDirError",
     "RunOptions",
+    "RunReport",
     "SACPreset",
     "TrainConfig",
     "TrainResult",
@@ -56,5 +58,6 @@ __all__ = [
     "make_train_config",
     "parse_env_kwargs",
     "train",
+    "train_and_evaluate",
     "train_env_seed",
 ]

@@ -230,13 +230,6 @@ def options_from_args(args: argparse.Namespace, base: RunOptions | None = None) 
     return dataclasses.replace(b, **kw)
 
 
-def _model_path(run_dir: Path, config: Any) -> Path:
-    """The run's policy file: model.zip, or its validation-best checkpoint's."""
-    from roadenv.training.run import MODEL, policy_dir
-
-    return policy_dir(run_dir, config) / MODEL
-
-
 def _saved_options(doc: dict[str, Any]) -> RunOptions:
     saved = dict(doc.get("options") or {})
     fields = {f for f in RunOptions.__dataclass_fields__}
@@ -310,14 +303,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
-
-
-def _reward_label(custom: Any) -> str:
-    """Y label of the learning curve: names the training reward's weights if not the default."""
-    if not custom:
-        return "reward per step"
-    items = custom.items() if isinstance(custom, dict) else vars(custom).items()
-    return "training reward per step (" + ", ".join(f"{k} {v}" for k, v in items) + ")"
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -396,42 +381,14 @@ def _run(
     overwrite: bool,
     argv: list[str],
 ) -> int:
-    """Train one run, plot its learning curve, evaluate it and print the targets."""
-    from roadenv.training.run import train
+    """Train one run, then evaluate it (:func:`~roadenv.training.train_and_evaluate`);
+    the exit code."""
+    from roadenv.training.train_and_evaluate import train_and_evaluate
 
     command = shlex.join(["python", PROG, *argv])
-    result = train(config, options, run_dir, resume=resume, overwrite=overwrite, command=command)
-    if not result.completed:
-        return 128 + int(result.interrupted or 0)
-    if result.session_timesteps == 0:  # a complete run resumed: nothing changed
-        return 0
-    print(
-        f"trained {result.num_timesteps:,} steps in {result.total_seconds:.0f} s "
-        f"({result.steps_per_second:,.0f} steps/s this session); model: {_model_path(run_dir, config)}"
+    report = train_and_evaluate(
+        config, options, run_dir, resume=resume, overwrite=overwrite, command=command
     )
-    from roadenv.training.plots import plot_learning_curve
-
-    title = f"{config.algo.upper()} ({config.preset.name}, seed {config.seed})"
-    custom = config.env_kwargs.get("reward")
-    ylabel = _reward_label(custom)
-    plot_learning_curve(run_dir, title=title, ylabel=ylabel)
-    if options.eval_episodes == 0:
-        return 0
-    from roadenv.evaluation import to_markdown
-    from roadenv.training.evaluation import evaluate_run
-
-    res, check = evaluate_run(run_dir, config, options)
-    print(to_markdown(res))
-    refs: dict[str, float] = {}
-    if check is not None:
-        print("targets (C, 70 km/h):")
-        for line in check.lines():
-            print(f"  {line}")
-        if not custom:  # trained on other weights: the default-reward references do not apply
-            refs = {
-                "passive": check.reward_passive,
-                check.best_classical: check.reward_best_classical,
-            }
-    plot_learning_curve(run_dir, title=title, references=refs, ylabel=ylabel)
-    print(f"evaluation: {run_dir / 'eval'}; learning curve: {run_dir / 'learning_curve.png'}")
+    if not report.training.completed:
+        return 128 + int(report.training.interrupted or 0)
     return 0
