@@ -19,9 +19,10 @@ and the ``env_options`` that reproduce them::
     # predict's state, like preview_lqr_kf.
 
 Laws: see ``docs/baselines.md``. The active limit of a condition (the optimal active
-suspension with the same preview): :func:`agents.bound.active_bound_reward`.
+suspension with the same preview): :func:`agents.active_limit.active_bound_reward`.
 """
 
+from agents.active_limit import ActiveBound, active_bound, active_bound_reward
 from agents.base import (
     Controller,
     Policy,
@@ -29,7 +30,6 @@ from agents.base import (
     layout_options_from_names,
     resolve_layout,
 )
-from agents.bound import ActiveBound, active_bound, active_bound_reward
 from agents.kalman import LQRKF, KalmanDesign, PreviewLQRKF, design_kalman
 from agents.laws import (
     ADD,

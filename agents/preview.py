@@ -1,7 +1,7 @@
 """Optimal preview control at the control rate: the car, the Wk filter and a road register.
 
 The discrete-time design model of the model-based laws (``preview_lqr`` here, the
-Kalman-filtered laws of :mod:`agents.kalman`, the active limit of :mod:`agents.bound`).
+Kalman-filtered laws of :mod:`agents.kalman`, the active limit of :mod:`agents.active_limit`).
 One control step is ``dt = 1 / control_hz``; the car moves ``dx = V dt`` along the road.
 
 **Car.** The linear 7-DOF model without passive damping (:mod:`agents.lqr`), in the

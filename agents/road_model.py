@@ -1,7 +1,7 @@
 """The road as a disturbance of the model-based laws: an ISO 8608 shaping filter per axle pair.
 
 The laws that model the road (the Kalman filters of :mod:`agents.kalman`, the active
-limit of :mod:`agents.bound`) need it as a linear system driven by white noise. In
+limit of :mod:`agents.active_limit`) need it as a linear system driven by white noise. In
 space (x = distance along the road [m], ``w`` white noise of unit intensity):
 
 - One wheel track, waviness 2 (ISO 8608, seed paper eq. 1 with w = 2): the slope is

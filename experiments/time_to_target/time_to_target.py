@@ -25,7 +25,7 @@ import numpy as np
 from roadenv._io import atomic_write_text
 from roadenv.rundir import CONFIG_JSON, action_repeat_of, read_run_config
 from roadenv.training.callbacks import VALIDATION_CSV, read_csv
-from roadenv.training.evaluation import COMFORT_TARGET_PCT, TYRE_TARGET_PCT
+from roadenv.training.final_evaluation import COMFORT_TARGET_PCT, TYRE_TARGET_PCT
 
 
 def env_steps_per_step(run_dir: str | Path) -> int:

@@ -1,7 +1,7 @@
 """``roadenv tune``: tune the classical laws' gains on the training roads (seeds 1000+).
 
 Writes ``agents/tuned_gains.json`` (loaded by ``agents.make_agent`` by default). The
-search and the objective are documented in :mod:`roadenv.evaluation.tune`.
+search and the objective are documented in :mod:`roadenv.evaluation.gain_search`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import argparse
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``tune`` subcommand."""
-    from roadenv.evaluation.tune import add_arguments, run
+    from roadenv.evaluation.gain_search import add_arguments, run
 
     p = subparsers.add_parser(
         "tune",

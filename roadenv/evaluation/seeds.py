@@ -14,7 +14,7 @@ from roadenv._validation import check_positive_int
 
 #: Seeds reserved for gain tuning (never used by an evaluation).
 TUNING_SEEDS = range(1000, 2000)
-#: The tuning episodes of ``roadenv.evaluation.tune``: 32 roads, seeds 1000..1031.
+#: The tuning episodes of ``roadenv.evaluation.gain_search``: 32 roads, seeds 1000..1031.
 DEFAULT_TUNING_SEEDS = range(1000, 1032)
 
 

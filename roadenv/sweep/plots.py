@@ -47,7 +47,7 @@ def plot_front(spec: SweepSpec, summaries: Sequence[Any]) -> Figure:
     trials' evaluations are marked as black squares, passive at the origin; the
     shaded corner is the project's target (Wk <= -15 %, tyre load <= +5 %).
     """
-    from roadenv.training.evaluation import COMFORT_TARGET_PCT, TYRE_TARGET_PCT
+    from roadenv.training.final_evaluation import COMFORT_TARGET_PCT, TYRE_TARGET_PCT
 
     keys = spec.swept_keys
     done = [s for s in summaries if "comfort_pct" in s.metrics and "tyre_pct" in s.metrics]

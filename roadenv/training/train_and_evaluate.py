@@ -3,7 +3,7 @@
 :func:`train_and_evaluate` trains (or resumes) the run with
 :func:`roadenv.training.run.train`, draws its learning curve, evaluates its policy on
 the held-out test roads against passive and the baselines
-(:func:`roadenv.training.evaluation.evaluate_run`), prints the table and the
+(:func:`roadenv.training.final_evaluation.evaluate_run`), prints the table and the
 targets, and draws the curve again with the references marked.
 """
 
@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 from roadenv.training.config import RunOptions, TrainConfig
-from roadenv.training.evaluation import TargetCheck, evaluate_run
+from roadenv.training.final_evaluation import TargetCheck, evaluate_run
 from roadenv.training.run import MODEL, TrainResult, policy_dir, train
 
 if TYPE_CHECKING:

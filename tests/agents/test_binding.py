@@ -158,8 +158,8 @@ def test_missing_or_broken_tuned_gains_are_errors(tmp_path: Path, monkeypatch) -
 
 
 def test_tuning_objective_binds_each_law_to_its_env() -> None:
+    from roadenv.evaluation.gain_search import make_objective
     from roadenv.evaluation.rollout import env_for, rollout
-    from roadenv.evaluation.tune import make_objective
 
     objective = make_objective(3, 1000, "C", 70.0, 0.5)
     got = objective("lqr", {"comfort_gain": 1.0, "control_weight": 0.01})

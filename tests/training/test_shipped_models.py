@@ -41,7 +41,7 @@ def test_shipped_policy_meets_the_issue_targets(name: str, algo: str) -> None:
     best classical law there). A change to the env that breaks a shipped policy fails
     here."""
     from agents import make_agent
-    from roadenv.training.evaluation import target_check
+    from roadenv.training.final_evaluation import target_check
 
     res = evaluate(
         {name: load_policy(MODELS / name), "lqr": make_agent("lqr", make_config(obs_mode="full"))},
@@ -70,7 +70,7 @@ def test_the_realistic_policies_meet_their_four_targets(name: str, repeat: int) 
     -0.7139 and -0.7121 against -0.7238, 1.4 % and 1.6 % better; asserted at 1 % or
     more)."""
     from agents import make_agent
-    from roadenv.training.evaluation import target_check
+    from roadenv.training.final_evaluation import target_check
     from roadenv.training.presets import REALISTIC_ENV
 
     policy = load_policy(MODELS / name)

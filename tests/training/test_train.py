@@ -390,7 +390,7 @@ def test_an_n_step_sac_trains_on_n_step_targets(tmp_path: Path) -> None:
 
 def test_the_reference_law_has_the_policys_information() -> None:
     from roadenv.envs.config import make_config
-    from roadenv.training.evaluation import same_information_laws
+    from roadenv.training.final_evaluation import same_information_laws
 
     sensors = same_information_laws(make_config())
     assert {"skyhook", "sh_add", "lqr_kf"} <= set(sensors)
@@ -412,7 +412,7 @@ def test_a_preset_that_keeps_its_best_checkpoint_validates_and_evaluates_it(
     """model_checkpoint="best": the run validates on the preset's period although the
     run's options give none, and the final evaluation loads best/, not model.zip."""
     from roadenv.rundir import RunDirError
-    from roadenv.training.evaluation import evaluate_run
+    from roadenv.training.final_evaluation import evaluate_run
     from roadenv.training.run import policy_dir
 
     config = make_train_config(

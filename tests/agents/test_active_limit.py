@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from agents import make_agent
-from agents.bound import (
+from agents.active_limit import (
     ACTIVE_CONTROL_WEIGHT,
     TERMS,
     active_bound,

@@ -16,7 +16,7 @@ Search, per law:
    objective; the step shrinks (sqrt) when no move helps, for ``refine_rounds``
    rounds.
 
-Run ``roadenv tune`` (or ``python -m roadenv.evaluation.tune``); it writes
+Run ``roadenv tune`` (or ``python -m roadenv.evaluation.gain_search``); it writes
 ``agents/tuned_gains.json``, which :func:`agents.make_agent` loads by default.
 """
 
@@ -191,7 +191,7 @@ def tune(
     t0 = time.perf_counter()
     passive = objective("passive", {})
     doc: dict[str, Any] = {
-        "description": "Gains of the classical laws tuned by roadenv/evaluation/tune.py (roadenv tune)",
+        "description": "Gains of the classical laws tuned by roadenv/evaluation/gain_search.py (roadenv tune)",
         "objective": "mean RoadRide-v0 reward per step (default RewardWeights), to maximise",
         "condition": {
             "road_class": road_class,
@@ -200,7 +200,7 @@ def tune(
         },
         "seeds": [seed, seed + episodes - 1],
         "episodes": episodes,
-        "method": "full grid of roadenv.evaluation.tune.SEARCH_SPACE, then coordinate refinement "
+        "method": "full grid of roadenv.evaluation.gain_search.SEARCH_SPACE, then coordinate refinement "
         f"({refine_rounds} step reductions) from the best grid point",
         "search_space": SEARCH_SPACE,
         "passive_mean_reward": passive,
@@ -248,7 +248,7 @@ def write_gains(doc: dict[str, Any], path: str | Path = TUNED_GAINS_PATH) -> Pat
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``roadenv tune`` / ``python -m roadenv.evaluation.tune``."""
+    """The options of ``roadenv tune`` / ``python -m roadenv.evaluation.gain_search``."""
     p.add_argument(
         "--agents",
         default=",".join(SEARCH_SPACE),
@@ -312,14 +312,14 @@ def run(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(
-        prog="python -m roadenv.evaluation.tune", description=__doc__.splitlines()[0]
+        prog="python -m roadenv.evaluation.gain_search", description=__doc__.splitlines()[0]
     )
     add_arguments(p)
     args = p.parse_args(argv)
     try:
         return run(args)
     except (ValueError, FileNotFoundError) as exc:
-        print(f"roadenv.evaluation.tune: error: {exc}", file=sys.stderr)
+        print(f"roadenv.evaluation.gain_search: error: {exc}", file=sys.stderr)
         return 2
 
 

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from roadenv.evaluation.tune import tune, tune_agent
+from roadenv.evaluation.gain_search import tune, tune_agent
 
 
 def test_search_finds_the_optimum_of_a_known_objective() -> None:
