@@ -1,4 +1,12 @@
-"""Controllers for RoadRide-v0: passive dampers, the classical semi-active laws, trained policies.
+"""Controllers for RoadRide-v0: passive dampers, classical laws, MPC, trained policies.
+
+The classical semi-active laws (:mod:`agents.laws`: skyhook, groundhook, ADD and
+their hybrids; :mod:`agents.lqr`, :mod:`agents.preview`, :mod:`agents.kalman`: the
+clipped LQR, with a road preview, fed by a Kalman filter; :mod:`agents.schedule`: a
+law scheduled on the speed), the receding-horizon MPC (:mod:`agents.mpc`), trained
+SB3 policies (:mod:`agents.policy`; residual ones over a law: :mod:`agents.residual`),
+all made by name in :mod:`agents.registry`; and the active limit
+(:mod:`agents.active_limit`), the expected reward of the optimal active suspension.
 
 Every controller is bound to the observation layout it reads, by channel name, and has
 SB3's ``predict(observation, state=None, episode_start=None, deterministic=True) ->

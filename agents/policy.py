@@ -2,11 +2,11 @@
 
 Two layouts are recognised. A run directory (as ``train.py`` writes it) holds:
 
-- ``model.zip``: the SB3 model (PPO or SAC);
+- ``model.zip``: the SB3 model (PPO or SAC; TQC or CrossQ from sb3-contrib);
 - ``vecnormalize.pkl``: SB3 ``VecNormalize`` statistics, required when the run's config
   says it trained on normalised observations; observations are normalised with its
   ``obs_rms``, ``epsilon`` and ``clip_obs`` (no venv needed);
-- ``config.json``: at least ``{"algo": "ppo" | "sac", "env_kwargs": {...}}``
+- ``config.json``: at least ``{"algo": "ppo" | "sac" | "tqc" | "crossq", "env_kwargs": {...}}``
   (:func:`roadenv.rundir.read_run_config`).
 
 An RL Baselines3 Zoo run folder (``python -m rl_zoo3.train ... -f LOG``) is

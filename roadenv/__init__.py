@@ -11,15 +11,28 @@
     sb3_env = roadenv.make_sb3_vec_env(16, seed=0)     # native SB3 VecEnv
     mo_env = gym.make("MORoadRide-v0")                 # vector reward (MO-Gymnasium)
 
-Layers, each a subpackage:
+Layers, each a subpackage, from the physics up to the command line (the import
+contracts of ``pyproject.toml``):
 
 - :mod:`roadenv.road` - ISO 8608 spectra, four-wheel coherent random roads with the
-  seed paper's frequency compensation, estimators, IRI, road files.
+  seed paper's frequency compensation, estimators, IRI, obstacles, road files.
+- :mod:`roadenv.comfort` - ISO 2631-1 frequency weightings and ride metrics.
 - :mod:`roadenv.vehicle` - the seed paper's 7-DOF full-vehicle ride model as one
   batched core.
-- :mod:`roadenv.comfort` - ISO 2631-1 frequency weightings and ride metrics.
-- :mod:`roadenv.envs` - the ``RoadRide-v0`` Gymnasium environment and its vector forms.
+- :mod:`roadenv.envs` - the ``RoadRide-v0`` (and ``MORoadRide-v0``) Gymnasium
+  environment, its batched core, its vector and SB3 forms and its adjoint.
+- :mod:`roadenv.plots` - figures of the roads and of the vehicle model.
+- :mod:`roadenv.evaluation` - the evaluation harness (every agent on the same roads,
+  statistics against passive), the non-causal oracle, seed groups, reports, the gain
+  search of the classical laws.
+- :mod:`roadenv.training` - ``train.py``: presets and preset files, run configuration,
+  training PPO, SAC, TQC and CrossQ with checkpoints and resume, the final evaluation.
+- :mod:`roadenv.sweep` - sweeps of training runs on Ray Tune.
 - :mod:`roadenv.cli` - the ``roadenv`` command line.
+
+Beside them, :mod:`roadenv.rundir` holds the files of a training run directory and the
+one reader of its ``config.json``. The controllers (classical laws, trained policies)
+are the top-level package :mod:`agents`, between the envs and the evaluation.
 """
 
 from __future__ import annotations

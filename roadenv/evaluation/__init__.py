@@ -11,6 +11,15 @@
 Several training runs of one recipe (one per seed) are one agent as a
 :class:`SeedGroup`: ``evaluate({"ppo": SeedGroup({"seed0": p0, "seed1": p1})}, ...)``.
 
+Its modules: :mod:`~roadenv.evaluation.harness` (:func:`evaluate`, seed groups),
+:mod:`~roadenv.evaluation.rollout` (one drive of a vector env),
+:mod:`~roadenv.evaluation.stats` and :mod:`~roadenv.evaluation.aggregate` (paired
+statistics, the aggregation over seeds), :mod:`~roadenv.evaluation.oracle` (the
+non-causal semi-active optimum), :mod:`~roadenv.evaluation.results`,
+:mod:`~roadenv.evaluation.report` and :mod:`~roadenv.evaluation.figures` (the result,
+its tables and figures), :mod:`~roadenv.evaluation.seeds` (the reserved seed blocks),
+:mod:`~roadenv.evaluation.gain_search` (the classical laws' gains: ``roadenv tune``)
+and :mod:`~roadenv.evaluation.obstacle_response` (the car over single obstacles).
 See :func:`evaluate` and ``docs/baselines.md``.
 """
 

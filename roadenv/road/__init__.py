@@ -11,6 +11,14 @@ Public API (see ``docs/road.md``):
 - :mod:`roadenv.road.profile`: the containers :class:`FourWheelRoad` (tracks in space)
   and :class:`FourWheelProfile` (wheel inputs in time), the wheel order :data:`WHEELS`.
 - :mod:`roadenv.road.generate`: :func:`generate_road`, :func:`generate_profile`.
+- :mod:`roadenv.road.obstacles`: discrete obstacles on a road (bump, speed hump,
+  pothole, step).
+- :mod:`roadenv.road.estimate`: estimators (PSD, coherence, front/rear delay, RMS);
+  :mod:`roadenv.road.iri`: the International Roughness Index.
+- :mod:`roadenv.road.io`, :mod:`roadenv.road.crg`: road files (.npz, .csv; OpenCRG);
+  :mod:`roadenv.road.loop`: a measured road made periodic; :mod:`roadenv.road.rig`:
+  four-poster rig inputs.
+- :mod:`roadenv.road.lookup`: the heights under the wheels, compiled with numba.
 """
 
 from roadenv.road.coherence import AMMON_PARAMETERS, ammon_coherence, resolve_coherence

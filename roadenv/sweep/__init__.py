@@ -6,9 +6,11 @@
     res = run_sweep("sweep.toml", "runs/sweep", resume=True)  # after an interruption
 
 ``roadenv sweep SPEC.toml --out DIR`` is the command line. Each trial is one ordinary
-``train.py`` run (:func:`roadenv.training.train`) in ``DIR/trials/NAME``; the spec
-format is in :mod:`roadenv.sweep.spec`, the files in :mod:`roadenv.sweep.results`
-and the driver in :mod:`roadenv.sweep.driver`; ``docs/sweep.md`` has the whole story.
+``train.py`` run (:func:`roadenv.training.train_and_evaluate`) in ``DIR/trials/NAME``;
+the spec format is in :mod:`roadenv.sweep.spec`, one trial in a Ray worker in
+:mod:`roadenv.sweep.trial`, the files in :mod:`roadenv.sweep.results`, their figures
+in :mod:`roadenv.sweep.plots` and the driver in :mod:`roadenv.sweep.driver`;
+``docs/sweep.md`` has the whole story.
 Importing this package does not import Ray; :func:`run_sweep` does.
 """
 

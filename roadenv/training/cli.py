@@ -38,7 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=PROG,
         description=(
-            "Train PPO or SAC on RoadRide-v0 (native SB3 VecEnv, VecNormalize), then evaluate "
+            "Train PPO, SAC, TQC or CrossQ on RoadRide-v0 (native SB3 VecEnv, VecNormalize), then evaluate "
             "the policy against nominal passive dampers and the best classical law on held-out "
             "roads. With no arguments: PPO, preset ppo-default, class C at 70 km/h."
         ),

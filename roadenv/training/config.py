@@ -172,7 +172,7 @@ class TrainConfig:
     """What a run trains. Every field must match the saved one on ``--resume``.
 
     Attributes:
-        algo: ``ppo`` or ``sac``.
+        algo: ``ppo``, ``sac``, ``tqc`` or ``crossq`` (:data:`roadenv.rundir.ALGOS`).
         preset: the hyperparameter preset (its name is ``preset.name``).
         env_kwargs: RoadRide-v0 options of the training env (JSON-ready values).
         seed: run seed: the SB3/torch seed and the block of training road seeds.

@@ -1,4 +1,4 @@
-"""Train PPO or SAC on RoadRide-v0: fresh runs, checkpoints, signals and ``--resume``.
+"""Train PPO, SAC, TQC or CrossQ on RoadRide-v0: fresh runs, checkpoints, signals, ``--resume``.
 
 :func:`train` is the whole training side of ``train.py``: it writes the run
 directory (see ``docs/training.md``), trains on the native SB3 VecEnv with
