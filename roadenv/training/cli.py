@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from roadenv.rundir import ALGOS
 from roadenv.training.imitation import IMITATION_JSON, IMITATION_PRESETS
-from roadenv.training.presets import PRESETS
+from roadenv.training.presets import DEFAULT_PRESET, PRESETS, Preset, get_preset
 
 if TYPE_CHECKING:
     from roadenv.training.config import RunOptions, TrainConfig
@@ -36,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=PROG,
         description=(
-            "Train PPO or SAC on RoadRide-v0 (native SB3 VecEnv, VecNormalize), then evaluate "
+            "Train PPO, SAC, TQC or CrossQ on RoadRide-v0 (native SB3 VecEnv, VecNormalize), then evaluate "
             "the policy against nominal passive dampers and the best classical law on held-out "
             "roads. With no arguments: PPO, preset ppo-default, class C at 70 km/h."
         ),
@@ -50,10 +50,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     g.add_argument(
         "--preset",
-        choices=[*PRESETS, *IMITATION_PRESETS],
         default=None,
-        help="hyperparameter preset (default: ppo-default / sac-default); mpc-student and "
+        metavar="NAME",
+        help=f"hyperparameter preset: {', '.join([*PRESETS, *IMITATION_PRESETS])}, or one of "
+        "--preset-file's (default: the algorithm's, ppo-default for ppo); mpc-student and "
         "mpc-student-general learn the preview MPC by DAgger (docs/training.md)",
+    )
+    g.add_argument(
+        "--preset-file",
+        default=None,
+        metavar="FILE",
+        help="a TOML file of more presets for this command, each a variant of a shipped one "
+        "(docs/training.md, 'Preset files'); --preset names one of them",
     )
     g.add_argument(
         "--timesteps",
@@ -188,6 +196,22 @@ def _training_args_given(args: argparse.Namespace) -> bool:
     return any(getattr(args, n) is not None for n in names) or bool(args.env_kwarg)
 
 
+def preset_from_args(args: argparse.Namespace) -> Preset | None:
+    """The preset ``--preset`` names, among the shipped ones and ``--preset-file``'s
+    (None without ``--preset``); ValueError listing the valid names otherwise."""
+    if args.preset_file is None:
+        return None if args.preset is None else get_preset(args.preset)
+    from roadenv.training.preset_file import load_preset_file
+
+    presets = load_preset_file(args.preset_file)
+    if args.preset is None:
+        raise ValueError(
+            f"--preset-file {args.preset_file} needs --preset NAME, one of its presets: "
+            f"{', '.join(presets)}"
+        )
+    return get_preset(args.preset, {**PRESETS, **presets})
+
+
 def options_from_args(args: argparse.Namespace, base: RunOptions | None = None) -> RunOptions:
     """RunOptions: explicit arguments over ``base`` (the saved options on resume) over defaults."""
     import dataclasses
@@ -223,13 +247,6 @@ def options_from_args(args: argparse.Namespace, base: RunOptions | None = None) 
     return dataclasses.replace(b, **kw)
 
 
-def _model_path(run_dir: Path, config: Any) -> Path:
-    """The run's policy file: model.zip, or its validation-best checkpoint's."""
-    from roadenv.training.run import MODEL, policy_dir
-
-    return policy_dir(run_dir, config) / MODEL
-
-
 def _saved_options(doc: dict[str, Any]) -> RunOptions:
     from roadenv.training.config import RunOptions
 
@@ -257,12 +274,11 @@ def resolve(args: argparse.Namespace) -> tuple[TrainConfig, RunOptions, Path, bo
             raise ValueError("--overwrite and --resume exclude each other")
         saved, doc = read_saved_config(run_dir)
         wanted = None
+        chosen = preset_from_args(args)
         if _training_args_given(args):
-            from roadenv.training.presets import DEFAULT_PRESET, get_preset
-
             algo = args.algo or saved.algo
-            if args.preset is not None:
-                preset = get_preset(args.preset)
+            if chosen is not None:
+                preset = chosen
             elif algo != saved.algo:
                 # Another algorithm with its default preset: the mismatch names the algo.
                 preset = get_preset(DEFAULT_PRESET[algo])
@@ -280,7 +296,7 @@ def resolve(args: argparse.Namespace) -> tuple[TrainConfig, RunOptions, Path, bo
         return config, options_from_args(args, _saved_options(doc)), run_dir, True
     config = make_train_config(
         args.algo,
-        args.preset,
+        preset_from_args(args),
         env_kwargs=env_kwargs_from_args(args),
         seed=args.seed if args.seed is not None else 0,
         timesteps=args.timesteps,
@@ -309,14 +325,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
-
-
-def _reward_label(custom: Any) -> str:
-    """Y label of the learning curve: names the training reward's weights if not the default."""
-    if not custom:
-        return "reward per step"
-    items = custom.items() if isinstance(custom, dict) else vars(custom).items()
-    return "training reward per step (" + ", ".join(f"{k} {v}" for k, v in items) + ")"
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -403,42 +411,14 @@ def _run(
     overwrite: bool,
     argv: list[str],
 ) -> int:
-    """Train one run, plot its learning curve, evaluate it and print the targets."""
-    from roadenv.training.run import train
+    """Train one run, then evaluate it (:func:`~roadenv.training.train_and_evaluate`);
+    the exit code."""
+    from roadenv.training.train_and_evaluate import train_and_evaluate
 
     command = shlex.join(["python", PROG, *argv])
-    result = train(config, options, run_dir, resume=resume, overwrite=overwrite, command=command)
-    if not result.completed:
-        return 128 + int(result.interrupted or 0)
-    if result.session_timesteps == 0:  # a complete run resumed: nothing changed
-        return 0
-    print(
-        f"trained {result.num_timesteps:,} steps in {result.total_seconds:.0f} s "
-        f"({result.steps_per_second:,.0f} steps/s this session); model: {_model_path(run_dir, config)}"
+    report = train_and_evaluate(
+        config, options, run_dir, resume=resume, overwrite=overwrite, command=command
     )
-    from roadenv.training.plots import plot_learning_curve
-
-    title = f"{config.algo.upper()} ({config.preset.name}, seed {config.seed})"
-    custom = config.env_kwargs.get("reward")
-    ylabel = _reward_label(custom)
-    plot_learning_curve(run_dir, title=title, ylabel=ylabel)
-    if options.eval_episodes == 0:
-        return 0
-    from roadenv.evaluation import to_markdown
-    from roadenv.training.evaluation import evaluate_run
-
-    res, check = evaluate_run(run_dir, config, options)
-    print(to_markdown(res))
-    refs: dict[str, float] = {}
-    if check is not None:
-        print("targets (C, 70 km/h):")
-        for line in check.lines():
-            print(f"  {line}")
-        if not custom:  # trained on other weights: the default-reward references do not apply
-            refs = {
-                "passive": check.reward_passive,
-                check.best_classical: check.reward_best_classical,
-            }
-    plot_learning_curve(run_dir, title=title, references=refs, ylabel=ylabel)
-    print(f"evaluation: {run_dir / 'eval'}; learning curve: {run_dir / 'learning_curve.png'}")
+    if not report.training.completed:
+        return 128 + int(report.training.interrupted or 0)
     return 0

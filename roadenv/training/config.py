@@ -34,6 +34,7 @@ from roadenv.training.presets import (
     DEFAULT_PRESET,
     Preset,
     get_preset,
+    legacy_hyperparameters,
     preset_defaults,
     preset_from_dict,
     preset_to_dict,
@@ -172,7 +173,7 @@ class TrainConfig:
     """What a run trains. Every field must match the saved one on ``--resume``.
 
     Attributes:
-        algo: ``ppo`` or ``sac``.
+        algo: ``ppo``, ``sac``, ``tqc`` or ``crossq`` (:data:`roadenv.rundir.ALGOS`).
         preset: the hyperparameter preset (its name is ``preset.name``).
         env_kwargs: RoadRide-v0 options of the training env (JSON-ready values).
         seed: run seed: the SB3/torch seed and the block of training road seeds.
@@ -235,21 +236,26 @@ class TrainConfig:
 
     def digests(self, saved_keys: Iterable[str] | None = None) -> set[str]:
         """The digests a checkpoint of this config may carry: :meth:`digest`, and, for
-        a run saved before some hyperparameters existed (``saved_keys``: the ones its
-        ``config.json`` holds), the digest without the others while each has its
-        default, so such a run still resumes."""
+        a run whose ``config.json`` holds other hyperparameters (``saved_keys``: the ones
+        it holds), the digest of what it held, where the difference is no difference:
+        fields added since, at their defaults; the residual as flat ``residual_*``
+        fields and the retired fields at their inert values, as written before the
+        residual section (:func:`~roadenv.training.presets.legacy_hyperparameters`)."""
         out = {self.digest()}
         if saved_keys is None:
             return out
         keep = set(saved_keys)
         doc = self.to_dict()
-        hyper = doc["hyperparameters"]
         defaults = preset_defaults(type(self.preset))
-        later = [k for k in hyper if k not in keep]
-        if all(k in defaults and defaults[k] == hyper[k] for k in later):
-            for k in later:
-                del hyper[k]
-            out.add(_digest(doc))
+        forms = (
+            (doc["hyperparameters"], defaults),
+            (legacy_hyperparameters(doc["hyperparameters"]), legacy_hyperparameters(defaults)),
+        )
+        for hyper, default in forms:
+            later = [k for k in hyper if k not in keep]
+            if all(k in default and default[k] == hyper[k] for k in later):
+                saved = {k: v for k, v in hyper.items() if k in keep}
+                out.add(_digest({**doc, "hyperparameters": saved}))
         return out
 
 
@@ -300,28 +306,30 @@ class RunOptions:
 
 def make_train_config(
     algo: str | None = None,
-    preset: str | None = None,
+    preset: str | Preset | None = None,
     *,
     env_kwargs: Mapping[str, Any] | None = None,
     seed: int = 0,
     timesteps: int | None = None,
     n_envs: int | None = None,
 ) -> TrainConfig:
-    """A TrainConfig from an algorithm and/or a preset name, defaults from the preset.
+    """A TrainConfig from an algorithm and/or a preset, defaults from the preset.
 
-    ``algo`` defaults to the preset's, ``preset`` to :data:`DEFAULT_PRESET` of the algo
-    (``ppo`` if neither is given); ``timesteps`` and ``n_envs`` to the preset's. The env
-    options are the preset's recipe (``preset.env``) with ``env_kwargs`` over them.
+    ``preset`` is a shipped preset's name or a preset itself (a variant, or one of a
+    preset file's: :mod:`roadenv.training.preset_file`). ``algo`` defaults to the
+    preset's, ``preset`` to :data:`DEFAULT_PRESET` of the algo (``ppo`` if neither is
+    given); ``timesteps`` and ``n_envs`` to the preset's. The env options are the
+    preset's recipe (``preset.env``) with ``env_kwargs`` over them.
     """
     if algo is not None and algo not in ALGOS:
         raise ValueError(f"--algo must be one of {', '.join(ALGOS)}, got {algo!r}")
     if preset is None:
         preset = DEFAULT_PRESET[algo or "ppo"]
-    p = get_preset(preset)
+    p = get_preset(preset) if isinstance(preset, str) else preset
     if algo is None:
         algo = p.algo
     elif p.algo != algo:
-        raise ValueError(f"--preset {preset} is a {p.algo} preset, but --algo is {algo}")
+        raise ValueError(f"--preset {p.name} is a {p.algo} preset, but --algo is {algo}")
     return TrainConfig(
         algo=algo,
         preset=p,

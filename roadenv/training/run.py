@@ -1,4 +1,4 @@
-"""Train PPO or SAC on RoadRide-v0: fresh runs, checkpoints, signals and ``--resume``.
+"""Train PPO, SAC, TQC or CrossQ on RoadRide-v0: fresh runs, checkpoints, signals, ``--resume``.
 
 :func:`train` is the whole training side of ``train.py``: it writes the run
 directory (see ``docs/training.md``), trains on the native SB3 VecEnv with
@@ -25,7 +25,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
@@ -58,7 +58,6 @@ from roadenv.training.config import (
     config_mismatch,
     train_config_from_document,
 )
-from roadenv.training.timescale import two_timescale
 
 #: config.json field: the budgets a run had before ``--resume --timesteps`` changed it.
 BUDGET_HISTORY = "budget_history"
@@ -124,10 +123,8 @@ def setup_torch(seed: int | None = None) -> None:
 def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None = None) -> Any:
     """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states;
     a residual recipe's law wraps it first (:class:`ResidualVecEnv`), and with
-    ``residual_baseline`` the law's reward on the same roads is taken off the monitored
-    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`) and with
-    ``residual_penalty`` the correction's cost
-    (:class:`~roadenv.training.residual.CorrectionPenaltyVecEnv`); with
+    ``residual.baseline`` the law's reward on the same roads is taken off the monitored
+    reward (:class:`~roadenv.training.baseline.LawBaselineVecEnv`); with
     ``action_repeat`` above 1 each step of the result is that many of the env's
     (:class:`~roadenv.training.repeat.ActionRepeatVecEnv`)."""
     from stable_baselines3.common.vec_env import VecMonitor
@@ -152,14 +149,11 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
 
         venv = ResidualVecEnv(venv, base)
     venv = VecMonitor(venv)
-    if base is not None and config.preset.residual_baseline:
+    residual = config.preset.residual
+    if base is not None and residual is not None and residual.baseline:
         from roadenv.training.baseline import LawBaselineVecEnv
 
         venv = LawBaselineVecEnv(venv, base)
-    if base is not None and config.preset.residual_penalty > 0.0:
-        from roadenv.training.residual import CorrectionPenaltyVecEnv
-
-        venv = CorrectionPenaltyVecEnv(venv, config.preset.residual_penalty)
     if config.preset.action_repeat > 1:
         from roadenv.training.repeat import ActionRepeatVecEnv
 
@@ -201,7 +195,7 @@ def make_model(
     config: TrainConfig, venv: Any, tensorboard_log: str | None = None, verbose: int = 0
 ) -> Any:
     """A fresh SB3 model of the config's algorithm and preset on ``venv``."""
-    model = training_class(config)(
+    return algo_class(config.algo)(
         "MlpPolicy",
         venv,
         seed=config.seed,
@@ -210,27 +204,6 @@ def make_model(
         tensorboard_log=tensorboard_log,
         **config.preset.sb3_kwargs(),
     )
-    return _with_actor_rate(model, config)
-
-
-def training_class(config: TrainConfig) -> Any:
-    """The class that trains the config's algorithm: SB3's, or with a slower actor.
-
-    An off-policy preset's ``actor_lr_ratio`` below 1 trains with
-    :func:`roadenv.training.timescale.two_timescale` of the algorithm's class; the saved
-    model loads with the plain class (``agents.policy.algo_class``).
-    """
-    cls = algo_class(config.algo)
-    if getattr(config.preset, "actor_lr_ratio", 1.0) == 1.0:
-        return cls
-    return two_timescale(cls)
-
-
-def _with_actor_rate(model: Any, config: TrainConfig) -> Any:
-    ratio = getattr(config.preset, "actor_lr_ratio", 1.0)
-    if ratio != 1.0:
-        model.actor_lr_ratio = float(ratio)
-    return model
 
 
 def env_rng_states(venv: Any) -> list[dict[str, Any]]:
@@ -423,35 +396,287 @@ def whole_rollouts(model: Any, steps: int) -> tuple[int, str]:
     return rounded, f"whole {what} of {chunk:,} steps ({per_env:,} x {n_envs} envs)"
 
 
-def env_steps_per_step(run_dir: str | Path) -> int:
-    """Env steps per step SB3 counts in ``run_dir`` (``validation.csv``,
-    ``training.json``): its ``action_repeat`` from ``config.json``, 1 without one."""
-    from roadenv.rundir import action_repeat_of, read_run_config
+@dataclass
+class _Session:
+    """One call of :func:`train`: the run, its model and training env, and where the
+    call starts (the step count, wall time and best validation of earlier sessions)."""
 
-    path = Path(run_dir)
-    return action_repeat_of(read_run_config(path)) if (path / CONFIG_JSON).is_file() else 1
+    run: Path
+    config: TrainConfig
+    options: RunOptions
+    model: Any
+    venv: Any
+    digest: str
+    resumed: bool
+    wall_offset: float = 0.0
+    best_validation: float = -np.inf
+
+    @property
+    def remaining(self) -> int:
+        return self.config.timesteps - int(self.model.num_timesteps)
 
 
-def time_to_target(
-    run_dir: str | Path, comfort_pct: float = -15.0, tyre_pct: float = 5.0
-) -> dict[str, float] | None:
-    """The first validation of a run at or below both targets: its env steps and wall
-    time [s] (``validation.csv``), or None if no validation reached them. The env
-    steps are the validation's step count times the run's ``action_repeat``
-    (``config.json``; SB3 counts decisions)."""
-    from roadenv.training.callbacks import read_csv
+def _fresh_session(
+    config: TrainConfig,
+    options: RunOptions,
+    run: Path,
+    *,
+    overwrite: bool,
+    command: str | Sequence[str] | None,
+    tensorboard: str | None,
+) -> _Session:
+    """A new run in ``run``: its directory prepared, ``config.json`` and ``command.txt``
+    written first, a fresh training env and model."""
+    prepare_fresh_run_dir(run, overwrite)
+    atomic_write_text(
+        run / CONFIG_JSON, json.dumps(config_document(config, options), indent=2) + "\n"
+    )
+    atomic_write_text(run / COMMAND_TXT, _command_line(command) + "\n")
+    venv = make_training_env(config)
+    model = make_model(
+        config, with_frame_stack(venv, config), tensorboard_log=tensorboard, verbose=options.verbose
+    )
+    return _Session(run, config, options, model, venv, config.digest(), resumed=False)
 
-    val = read_csv(Path(run_dir) / VALIDATION_CSV)
-    if not val or "comfort_pct" not in val:
-        return None
-    hit = np.flatnonzero((val["comfort_pct"] <= comfort_pct) & (val["tyre_pct"] <= tyre_pct))
-    if hit.size == 0:
-        return None
-    i = int(hit[0])
-    return {
-        "timesteps": env_steps_per_step(run_dir) * float(val["timesteps"][i]),
-        "wall_s": float(val["wall_s"][i]),
+
+def _resumed_session(
+    config: TrainConfig,
+    options: RunOptions,
+    run: Path,
+    *,
+    command: str | Sequence[str] | None,
+    tensorboard: str | None,
+    out: IO[str],
+) -> _Session:
+    """The run in ``run`` from its latest checkpoint: the saved config with ``config``'s
+    budget (:func:`check_resume_config`), the model, VecNormalize statistics, replay
+    buffer, env and torch RNG states; a new budget is recorded once all is checked."""
+    saved, saved_doc = read_saved_config(run)
+    # The saved config with the given budget (an equal config written otherwise,
+    # e.g. with a default given explicitly, resumes as the saved one).
+    config = check_resume_config(run, saved, config)
+    history = _budget_history(saved_doc)
+    # A checkpoint matches this config at the current or any earlier budget.
+    accepted = {
+        d
+        for t in (config.timesteps, saved.timesteps, *history)
+        for d in dataclasses.replace(config, timesteps=t).digests(saved_doc["hyperparameters"])
     }
+    ckpt = ck.latest_checkpoint(run)
+    if ckpt.state.get("config_digest") not in accepted:
+        raise ck.CheckpointError(
+            f"checkpoint {ckpt.path} was written by another configuration than "
+            f"{run / CONFIG_JSON} (config digest {ckpt.state.get('config_digest')!r}, "
+            f"expected one of {', '.join(sorted(accepted))})"
+        )
+    _check_new_budget(run, saved, config, ckpt.num_timesteps)
+    venv, model = _load_checkpoint(ckpt, config, options, tensorboard)
+    session = _Session(
+        run,
+        config,
+        options,
+        model,
+        venv,
+        config.digest(),
+        resumed=True,
+        wall_offset=float(ckpt.state.get("elapsed_s", 0.0)),
+        best_validation=float(ckpt.state.get("best_validation", -np.inf) or -np.inf),
+    )
+    truncate_csv(run / EPISODES_CSV, ckpt.num_timesteps)
+    truncate_csv(run / VALIDATION_CSV, ckpt.num_timesteps)
+    if config.timesteps != saved.timesteps:
+        # Everything checked: record the new budget and the command that set it.
+        # command.txt first: once config.json has the new budget, the command that
+        # set it is on record.
+        lines = (run / COMMAND_TXT).read_text() if (run / COMMAND_TXT).is_file() else ""
+        atomic_write_text(run / COMMAND_TXT, lines + _command_line(command) + "\n")
+        saved_doc.update(config.to_dict())
+        saved_doc["config_digest"] = session.digest
+        saved_doc[BUDGET_HISTORY] = [*history, saved.timesteps]
+        atomic_write_text(run / CONFIG_JSON, json.dumps(saved_doc, indent=2) + "\n")
+        verb = "raised" if config.timesteps > saved.timesteps else "lowered"
+        print(
+            f"budget of {run} {verb} from {saved.timesteps:,} to {config.timesteps:,} steps",
+            file=out,
+        )
+    print(
+        f"resuming {run} from {ckpt.path.name} at {ckpt.num_timesteps:,} of "
+        f"{config.timesteps:,} steps",
+        file=out,
+    )
+    return session
+
+
+def _load_checkpoint(
+    ckpt: ck.Checkpoint, config: TrainConfig, options: RunOptions, tensorboard: str | None
+) -> tuple[Any, Any]:
+    """(training env, model) of ``ckpt``, its RNG states restored; CheckpointError for a
+    file that does not load or a step count that disagrees with ``state.json``."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    base = _base_env(config, rng_states=ckpt.state.get("env_rng"))
+    try:
+        venv = VecNormalize.load(str(ckpt.vecnormalize), base)
+    except Exception as exc:
+        raise ck.CheckpointError(
+            f"cannot load VecNormalize statistics {ckpt.vecnormalize}: {type(exc).__name__}: {exc}"
+        ) from exc
+    venv.training = True
+    try:
+        model = algo_class(config.algo).load(
+            str(ckpt.model),
+            env=with_frame_stack(venv, config),
+            device="cpu",
+            tensorboard_log=tensorboard,
+            verbose=options.verbose,
+        )
+    except Exception as exc:
+        raise ck.CheckpointError(
+            f"cannot load model {ckpt.model}: {type(exc).__name__}: {exc}"
+        ) from exc
+    if int(model.num_timesteps) != ckpt.num_timesteps:
+        raise ck.CheckpointError(
+            f"checkpoint {ckpt.path}: model.zip is at {model.num_timesteps} steps, "
+            f"state.json says {ckpt.num_timesteps}"
+        )
+    if ckpt.replay_buffer is not None:
+        try:
+            model.load_replay_buffer(str(ckpt.replay_buffer))
+        except Exception as exc:
+            raise ck.CheckpointError(
+                f"cannot load replay buffer {ckpt.replay_buffer}: {type(exc).__name__}: {exc}"
+            ) from exc
+    if "torch_rng" in ckpt.state:
+        ck.torch_rng_from_json(ckpt.state["torch_rng"])
+    return venv, model
+
+
+class _Watch:
+    """The callbacks of a session (signals, the episode log, checkpoints, validation)
+    and the checkpoint they and the finish write."""
+
+    def __init__(
+        self,
+        session: _Session,
+        on_validation: Callable[[int, dict[str, float]], None] | None,
+    ) -> None:
+        self.session = session
+        run, options = session.run, session.options
+        self.stop = SignalStop()
+        self.episode_log = EpisodeLog(run / EPISODES_CSV, wall_offset=session.wall_offset)
+        self.validation: Validation | None = None
+        self.started = time.perf_counter()
+        self.callbacks: list[Any] = [self.stop, self.episode_log]
+        if options.checkpoint_freq > 0:
+            self.callbacks.append(PeriodicCheckpoint(options.checkpoint_freq, self.checkpoint))
+        if options.eval_freq > 0:
+            venv = session.venv
+            self.validation = Validation(
+                options.eval_freq,
+                _validation_evaluator(session.config, venv, options.eval_val_episodes),
+                run / VALIDATION_CSV,
+                on_best=lambda m: _save_best(run, m, venv),
+                best=session.best_validation,
+                wall_offset=session.wall_offset,
+                on_result=on_validation,
+            )
+            self.callbacks.append(self.validation)
+
+    def elapsed(self) -> float:
+        """Training wall time over every session of the run [s]."""
+        return self.session.wall_offset + time.perf_counter() - self.started
+
+    def checkpoint(self) -> ck.Checkpoint:
+        """Write a checkpoint of the session now (with the env RNG states and the best
+        validation so far)."""
+        s = self.session
+        self.episode_log.flush()
+        best = None if self.validation is None else self.validation.best
+        return ck.save_checkpoint(
+            s.run,
+            s.model,
+            s.venv,
+            config_digest=s.digest,
+            save_replay_buffer=s.config.algo != "ppo",  # the off-policy algorithms
+            extra_state={
+                "env_rng": env_rng_states(s.venv),
+                "elapsed_s": self.elapsed(),
+                "best_validation": best if best is not None and np.isfinite(best) else None,
+            },
+        )
+
+
+def _learn(session: _Session, watch: _Watch, out: IO[str]) -> float:
+    """Train the session's remaining steps under its callbacks; the session's seconds."""
+    from stable_baselines3.common.callbacks import CallbackList
+
+    config, options, model = session.config, session.options, session.model
+    trained, rollout = whole_rollouts(model, session.remaining)
+    if trained != session.remaining:
+        print(
+            f"{session.remaining:,} steps rounded up to {trained:,}: {config.algo.upper()} "
+            f"trains in {rollout}",
+            file=out,
+        )
+    print(
+        f"training {config.algo.upper()} ({config.preset.name}) for {trained:,} steps on "
+        f"{config.n_envs} envs, seed {config.seed} -> {session.run}",
+        file=out,
+    )
+    out.flush()
+    callbacks = list(watch.callbacks)
+    if options.progress_bar:
+        callbacks.append(TrainingProgress(trained))
+    if not options.tensorboard:
+        # SB3 makes an SB3-<date> folder in the system's temp directory when it has no
+        # logger folder: give it the run directory (nothing is written there but stdout).
+        from stable_baselines3.common.logger import configure
+
+        model.set_logger(configure(str(session.run), ["stdout"] if options.verbose >= 1 else []))
+    with watch.stop:
+        model.learn(
+            total_timesteps=session.remaining,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=not session.resumed,
+            tb_log_name=config.algo,
+        )
+    return time.perf_counter() - watch.started
+
+
+def _finish(
+    session: _Session, watch: _Watch, start_steps: int, seconds: float, out: IO[str]
+) -> TrainResult:
+    """The last checkpoint; on completion the run's model files and ``training.json``,
+    on a signal the ``--resume`` command."""
+    run, config, model = session.run, session.config, session.model
+    last = watch.checkpoint()
+    steps = int(model.num_timesteps) - start_steps
+    if watch.stop.received is not None:
+        name = signal.Signals(watch.stop.received).name
+        print(
+            f"{name} received: stopped at {model.num_timesteps:,} of {config.timesteps:,} steps; "
+            f"checkpoint {last.path}; continue with: python train.py --resume {run}",
+            file=out,
+        )
+    else:
+        _save_run_files(run, model, session.venv)
+        stats = {
+            "num_timesteps": int(model.num_timesteps),
+            "wall_seconds": round(watch.elapsed(), 2),
+            "session_steps_per_second": round(steps / seconds, 1) if seconds > 0 else None,
+            "torch_threads": 1,
+        }
+        atomic_write_text(run / TRAINING_JSON, json.dumps(stats, indent=2) + "\n")
+    session.venv.close()
+    return TrainResult(
+        run_dir=run,
+        num_timesteps=int(model.num_timesteps),
+        session_timesteps=steps,
+        session_seconds=seconds,
+        total_seconds=watch.elapsed(),
+        interrupted=watch.stop.received,
+        checkpoint=last.path,
+    )
 
 
 def train(
@@ -462,7 +687,7 @@ def train(
     resume: bool = False,
     overwrite: bool = False,
     command: str | Sequence[str] | None = None,
-    log: Any = None,
+    log: IO[str] | None = None,
     on_validation: Callable[[int, dict[str, float]], None] | None = None,
 ) -> TrainResult:
     """Train (or continue, with ``resume=True``) the run in ``run_dir``.
@@ -478,7 +703,7 @@ def train(
     ``model.zip``, ``vecnormalize.pkl`` and ``training.json`` are written.
     ``on_validation(num_timesteps, row)`` is called after every periodic validation
     (``options.eval_freq``, or the preset's ``eval_freq`` where that is 0), e.g. to
-    report it to a Ray Tune scheduler.
+    report it to a Ray Tune scheduler. ``log`` takes the progress lines (stdout).
 
     Raises:
         RunDirError, CheckpointError: see the conditions above (one-line messages).
@@ -494,219 +719,33 @@ def train(
             f"{options.eval_freq:,})"
         )
     setup_torch(config.seed)
-    digest = config.digest()
-    tb = str(run / TENSORBOARD_DIR) if options.tensorboard else None
-    wall_offset = 0.0
-    best = -np.inf
+    tensorboard = str(run / TENSORBOARD_DIR) if options.tensorboard else None
     if resume:
-        saved, saved_doc = read_saved_config(run)
-        # The saved config with the given budget (an equal config written otherwise,
-        # e.g. with a default given explicitly, resumes as the saved one).
-        config = check_resume_config(run, saved, config)
-        digest = config.digest()
-        history = _budget_history(saved_doc)
-        # A checkpoint matches this config at the current or any earlier budget.
-        accepted = {
-            d
-            for t in (config.timesteps, saved.timesteps, *history)
-            for d in dataclasses.replace(config, timesteps=t).digests(saved_doc["hyperparameters"])
-        }
-        ckpt = ck.latest_checkpoint(run)
-        if ckpt.state.get("config_digest") not in accepted:
-            raise ck.CheckpointError(
-                f"checkpoint {ckpt.path} was written by another configuration than "
-                f"{run / CONFIG_JSON} (config digest {ckpt.state.get('config_digest')!r}, "
-                f"expected one of {', '.join(sorted(accepted))})"
-            )
-        _check_new_budget(run, saved, config, ckpt.num_timesteps)
-        from stable_baselines3.common.vec_env import VecNormalize
-
-        base = _base_env(config, rng_states=ckpt.state.get("env_rng"))
-        try:
-            venv = VecNormalize.load(str(ckpt.vecnormalize), base)
-        except Exception as exc:
-            raise ck.CheckpointError(
-                f"cannot load VecNormalize statistics {ckpt.vecnormalize}: {type(exc).__name__}: {exc}"
-            ) from exc
-        venv.training = True
-        try:
-            model = training_class(config).load(
-                str(ckpt.model),
-                env=with_frame_stack(venv, config),
-                device="cpu",
-                tensorboard_log=tb,
-                verbose=options.verbose,
-            )
-        except Exception as exc:
-            raise ck.CheckpointError(
-                f"cannot load model {ckpt.model}: {type(exc).__name__}: {exc}"
-            ) from exc
-        model = _with_actor_rate(model, config)
-        if int(model.num_timesteps) != ckpt.num_timesteps:
-            raise ck.CheckpointError(
-                f"checkpoint {ckpt.path}: model.zip is at {model.num_timesteps} steps, "
-                f"state.json says {ckpt.num_timesteps}"
-            )
-        if ckpt.replay_buffer is not None:
-            try:
-                model.load_replay_buffer(str(ckpt.replay_buffer))
-            except Exception as exc:
-                raise ck.CheckpointError(
-                    f"cannot load replay buffer {ckpt.replay_buffer}: {type(exc).__name__}: {exc}"
-                ) from exc
-        if "torch_rng" in ckpt.state:
-            ck.torch_rng_from_json(ckpt.state["torch_rng"])
-        wall_offset = float(ckpt.state.get("elapsed_s", 0.0))
-        best = float(ckpt.state.get("best_validation", -np.inf) or -np.inf)
-        truncate_csv(run / EPISODES_CSV, ckpt.num_timesteps)
-        truncate_csv(run / VALIDATION_CSV, ckpt.num_timesteps)
-        if config.timesteps != saved.timesteps:
-            # Everything checked: record the new budget and the command that set it.
-            # command.txt first: once config.json has the new budget, the command that
-            # set it is on record.
-            lines = (run / COMMAND_TXT).read_text() if (run / COMMAND_TXT).is_file() else ""
-            atomic_write_text(run / COMMAND_TXT, lines + _command_line(command) + "\n")
-            saved_doc.update(config.to_dict())
-            saved_doc["config_digest"] = digest
-            saved_doc[BUDGET_HISTORY] = [*history, saved.timesteps]
-            atomic_write_text(run / CONFIG_JSON, json.dumps(saved_doc, indent=2) + "\n")
-            verb = "raised" if config.timesteps > saved.timesteps else "lowered"
-            print(
-                f"budget of {run} {verb} from {saved.timesteps:,} to {config.timesteps:,} steps",
-                file=out,
-            )
-        print(
-            f"resuming {run} from {ckpt.path.name} at {ckpt.num_timesteps:,} of "
-            f"{config.timesteps:,} steps",
-            file=out,
+        session = _resumed_session(
+            config, options, run, command=command, tensorboard=tensorboard, out=out
         )
     else:
-        prepare_fresh_run_dir(run, overwrite)
-        atomic_write_text(
-            run / CONFIG_JSON, json.dumps(config_document(config, options), indent=2) + "\n"
+        session = _fresh_session(
+            config, options, run, overwrite=overwrite, command=command, tensorboard=tensorboard
         )
-        atomic_write_text(run / COMMAND_TXT, _command_line(command) + "\n")
-        venv = make_training_env(config)
-        model = make_model(
-            config, with_frame_stack(venv, config), tensorboard_log=tb, verbose=options.verbose
-        )
-
-    start_steps = int(model.num_timesteps)
-    remaining = config.timesteps - start_steps
-    if remaining <= 0:
+    start_steps = int(session.model.num_timesteps)
+    if session.remaining <= 0:
         # A complete run: nothing is trained and nothing is rewritten.
         print(
-            f"{run} is already complete ({model.num_timesteps:,} of {config.timesteps:,} "
+            f"{run} is already complete ({start_steps:,} of {session.config.timesteps:,} "
             "steps): nothing to train",
             file=out,
         )
-        venv.close()
+        session.venv.close()
         return TrainResult(
             run_dir=run,
-            num_timesteps=int(model.num_timesteps),
+            num_timesteps=start_steps,
             session_timesteps=0,
             session_seconds=0.0,
-            total_seconds=wall_offset,
+            total_seconds=session.wall_offset,
             interrupted=None,
             checkpoint=ck.latest_checkpoint(run).path,
         )
-    episode_log = EpisodeLog(run / EPISODES_CSV, wall_offset=wall_offset)
-    stop = SignalStop()
-    session_t0 = time.perf_counter()
-    validation: Validation | None = None
-
-    def elapsed() -> float:
-        return wall_offset + time.perf_counter() - session_t0
-
-    def save_checkpoint() -> ck.Checkpoint:
-        episode_log.flush()
-        return ck.save_checkpoint(
-            run,
-            model,
-            venv,
-            config_digest=digest,
-            save_replay_buffer=config.algo != "ppo",  # the off-policy algorithms
-            extra_state={
-                "env_rng": env_rng_states(venv),
-                "elapsed_s": elapsed(),
-                "best_validation": None
-                if validation is None or not np.isfinite(validation.best)
-                else validation.best,
-            },
-        )
-
-    from stable_baselines3.common.callbacks import CallbackList
-
-    callbacks: list[Any] = [stop, episode_log]
-    if options.checkpoint_freq > 0:
-        callbacks.append(PeriodicCheckpoint(options.checkpoint_freq, save_checkpoint))
-    if options.eval_freq > 0:
-        validation = Validation(
-            options.eval_freq,
-            _validation_evaluator(config, venv, options.eval_val_episodes),
-            run / VALIDATION_CSV,
-            on_best=lambda m: _save_best(run, m, venv),
-            best=best,
-            wall_offset=wall_offset,
-            on_result=on_validation,
-        )
-        callbacks.append(validation)
-    trained, rollout = whole_rollouts(model, remaining)
-    if trained != remaining:
-        print(
-            f"{remaining:,} steps rounded up to {trained:,}: {config.algo.upper()} trains in "
-            f"{rollout}",
-            file=out,
-        )
-    print(
-        f"training {config.algo.upper()} ({config.preset.name}) for {trained:,} steps on "
-        f"{config.n_envs} envs, seed {config.seed} -> {run}",
-        file=out,
-    )
-    out.flush()
-    if options.progress_bar:
-        callbacks.append(TrainingProgress(trained))
-    if tb is None:
-        # SB3 makes an SB3-<date> folder in the system's temp directory when it has no
-        # logger folder: give it the run directory (nothing is written there but stdout).
-        from stable_baselines3.common.logger import configure
-
-        model.set_logger(configure(str(run), ["stdout"] if options.verbose >= 1 else []))
-    with stop:
-        model.learn(
-            total_timesteps=remaining,
-            callback=CallbackList(callbacks),
-            reset_num_timesteps=not resume,
-            tb_log_name=config.algo,
-        )
-    session_seconds = time.perf_counter() - session_t0
-    last = save_checkpoint()
-    session_steps = int(model.num_timesteps) - start_steps
-    if stop.received is not None:
-        name = signal.Signals(stop.received).name
-        print(
-            f"{name} received: stopped at {model.num_timesteps:,} of {config.timesteps:,} steps; "
-            f"checkpoint {last.path}; continue with: python train.py --resume {run}",
-            file=out,
-        )
-    else:
-        _save_run_files(run, model, venv)
-        stats = {
-            "num_timesteps": int(model.num_timesteps),
-            "wall_seconds": round(elapsed(), 2),
-            "session_steps_per_second": round(session_steps / session_seconds, 1)
-            if session_seconds > 0
-            else None,
-            "torch_threads": 1,
-        }
-        atomic_write_text(run / TRAINING_JSON, json.dumps(stats, indent=2) + "\n")
-    venv.close()
-    return TrainResult(
-        run_dir=run,
-        num_timesteps=int(model.num_timesteps),
-        session_timesteps=session_steps,
-        session_seconds=session_seconds,
-        total_seconds=elapsed(),
-        interrupted=stop.received,
-        checkpoint=last.path,
-    )
+    watch = _Watch(session, on_validation)
+    seconds = _learn(session, watch, out)
+    return _finish(session, watch, start_steps, seconds, out)

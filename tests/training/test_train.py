@@ -388,33 +388,9 @@ def test_an_n_step_sac_trains_on_n_step_targets(tmp_path: Path) -> None:
     assert doc["hyperparameters"]["n_step"] == 4
 
 
-def test_time_to_target_is_the_first_validation_meeting_both(tmp_path: Path) -> None:
-    from roadenv.training.callbacks import VALIDATION_FIELDS
-    from roadenv.training.run import time_to_target
-
-    rows = [  # timesteps, comfort %, tyre %, wall s
-        (1000, -10.0, 1.0, 5.0),
-        (2000, -16.0, 6.0, 9.0),  # comfort met, tyre not
-        (3000, -15.0, 5.0, 14.0),  # both met, at the limits
-        (4000, -20.0, 0.0, 20.0),
-    ]
-    lines = [",".join(VALIDATION_FIELDS)]
-    for n, c, t, w in rows:
-        values = {"timesteps": n, "comfort_pct": c, "tyre_pct": t, "wall_s": w}
-        lines.append(",".join(str(values.get(f, 0.0)) for f in VALIDATION_FIELDS))
-    (tmp_path / "validation.csv").write_text("\n".join(lines) + "\n")
-    assert time_to_target(tmp_path) == {"timesteps": 3000.0, "wall_s": 14.0}
-    assert time_to_target(tmp_path, comfort_pct=-25.0) is None
-    assert time_to_target(tmp_path / "none") is None
-    # A run that acts every 4 control steps counts decisions: 4 env steps each.
-    doc = {"algo": "sac", "env_kwargs": {}, "hyperparameters": {"action_repeat": 4}}
-    (tmp_path / "config.json").write_text(json.dumps(doc))
-    assert time_to_target(tmp_path) == {"timesteps": 12000.0, "wall_s": 14.0}
-
-
 def test_the_reference_law_has_the_policys_information() -> None:
     from roadenv.envs.config import make_config
-    from roadenv.training.evaluation import same_information_laws
+    from roadenv.training.final_evaluation import same_information_laws
 
     sensors = same_information_laws(make_config())
     assert {"skyhook", "sh_add", "lqr_kf"} <= set(sensors)
@@ -430,49 +406,13 @@ def test_the_reference_law_has_the_policys_information() -> None:
     }))  # fmt: skip
 
 
-@pytest.mark.parametrize("algo", ["sac", "tqc", "crossq"])
-def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(
-    tmp_path: Path, algo: str
-) -> None:
-    from agents.policy import algo_class
-    from roadenv.training.run import training_class
-
-    config = make_train_config(
-        algo, f"{algo}-fast", timesteps=600, n_envs=2, env_kwargs={"episode_seconds": 0.5}
-    )
-    base = algo_class(algo)
-    assert training_class(config) is base  # ratio 1: the library's class itself
-    preset = dataclasses.replace(config.preset, actor_lr_ratio=0.25, learning_starts=100)
-    config = dataclasses.replace(config, preset=preset)
-    assert issubclass(training_class(config), base) and training_class(config) is not base
-    run = tmp_path / "slow"
-    lr = preset.learning_rate
-    for budget in (600, 800):  # a fresh run, then resumed for longer
-        res = train(
-            dataclasses.replace(config, timesteps=budget), QUIET, run,
-            resume=budget > 600, log=open(os.devnull, "w"),
-        )  # fmt: skip
-        assert res.completed and res.num_timesteps >= budget
-        # The model loads with the library's own class; its optimizers' rates are
-        # those of its last gradient step: the actor at a quarter of the critics'.
-        model = base.load(str(run / "model.zip"), device="cpu")
-        assert model.actor_lr_ratio == 0.25
-        rates = [
-            opt.param_groups[0]["lr"]
-            for opt in (model.actor.optimizer, model.critic.optimizer, model.ent_coef_optimizer)
-        ]
-        assert rates == pytest.approx([0.25 * lr, lr, lr])
-    doc = json.loads((run / "config.json").read_text())
-    assert doc["hyperparameters"]["actor_lr_ratio"] == 0.25
-
-
 def test_a_preset_that_keeps_its_best_checkpoint_validates_and_evaluates_it(
     tmp_path: Path,
 ) -> None:
     """model_checkpoint="best": the run validates on the preset's period although the
     run's options give none, and the final evaluation loads best/, not model.zip."""
     from roadenv.rundir import RunDirError
-    from roadenv.training.evaluation import evaluate_run
+    from roadenv.training.final_evaluation import evaluate_run
     from roadenv.training.run import policy_dir
 
     config = make_train_config(
