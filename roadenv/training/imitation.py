@@ -398,9 +398,14 @@ def label_batch(job: LabelJob) -> str:
 
 
 def _label_local(jobs: list[LabelJob], workers: int, say: Callable[[str], None]) -> None:
-    """Run the jobs on local processes (spawned: each imports the library afresh)."""
+    """Run the jobs on local processes, at most ``workers`` at once, each job a process of
+    its own (spawned: it imports the library afresh), so a process that dies loses its
+    own job only: the others run on and write their labels.
+
+    Raises:
+        RuntimeError: after every job has run, naming the jobs whose process died.
+    """
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     if workers <= 1:
         for i, job in enumerate(jobs):
@@ -408,10 +413,36 @@ def _label_local(jobs: list[LabelJob], workers: int, say: Callable[[str], None])
             say(f"  labels {i + 1}/{len(jobs)}: {job.out}")
         return
     ctx = mp.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = [pool.submit(label_batch, job) for job in jobs]
-        for i, fut in enumerate(as_completed(futures)):
-            say(f"  labels {i + 1}/{len(jobs)}: {fut.result()}")
+    waiting = list(jobs)
+    running: list[tuple[Any, LabelJob]] = []
+    failed: list[str] = []
+    done = 0
+    while waiting or running:
+        while waiting and len(running) < workers:
+            job = waiting.pop(0)
+            proc = ctx.Process(target=label_batch, args=(job,))
+            proc.start()
+            running.append((proc, job))
+        proc, job = running[0]
+        for p, j in running:  # the first to end
+            if not p.is_alive():
+                proc, job = p, j
+                break
+        proc.join(timeout=None if len(running) == 1 else 0.2)
+        if proc.exitcode is None:
+            continue
+        running.remove((proc, job))
+        done += 1
+        if proc.exitcode == 0 and Path(job.out).is_file():
+            say(f"  labels {done}/{len(jobs)}: {job.out}")
+        else:
+            failed.append(f"round {job.round} job {job.index} (exit code {proc.exitcode})")
+            say(f"  labels {done}/{len(jobs)}: {job.out} FAILED (exit code {proc.exitcode})")
+    if failed:
+        raise RuntimeError(
+            f"labelling: the process of {', '.join(failed)} died; its labels are missing, the "
+            "others are written; --resume labels only the missing jobs"
+        )
 
 
 def _label_ray(jobs: list[LabelJob], address: str | None, say: Callable[[str], None]) -> None:

@@ -88,7 +88,7 @@ def test_a_lost_worker_keeps_the_labels_written_and_the_run_resumes(
 ) -> None:
     preset = ImitationPreset.from_dict({**SMALL.to_dict(), "rounds": 1, "epochs": 2})
     monkeypatch.setenv(FAULT_ENV, "0:1")  # the worker of round 0, job 1 dies mid-job
-    with pytest.raises(Exception):  # noqa: B017 (the pool reports the dead process)
+    with pytest.raises(RuntimeError, match="round 0 job 1"):
         run_imitation(preset, tmp_path, seed=0, n_procs=2, say=lambda s: None)
     run = ImitationRun(tmp_path, preset, 0)
     assert run.label_path(0, 0).is_file()  # the other job's labels are kept
