@@ -51,6 +51,11 @@ GAIN_NAMES: dict[str, tuple[str, ...]] = {
     "preview_lqr": ("comfort_gain", "control_weight"),
     "lqr_kf": ("comfort_gain", "control_weight"),
     "preview_lqr_kf": ("comfort_gain", "control_weight"),
+}
+
+#: Options of the laws that ``roadenv tune`` does not tune (their defaults were chosen by
+#: a study of their own: the MPC's in experiments/mpc_tuning); make_agent takes them.
+OPTION_NAMES: dict[str, tuple[str, ...]] = {
     "mpc": ("horizon", "iterations", "preview"),
     "preview_mpc": ("horizon", "iterations", "preview"),
     "preview_mpc_kf": ("horizon", "iterations"),
@@ -122,7 +127,8 @@ def make_agent(name: str, env: LayoutSource, *, tuned: bool = True, **gains: Any
         FileNotFoundError: ``tuned=True`` and the tuned gains file is missing.
     """
     check_agent_name(name)
-    valid = GAIN_NAMES.get(name, ())
+    tunable = GAIN_NAMES.get(name, ())
+    valid = (*tunable, *OPTION_NAMES.get(name, ()))
     unknown = sorted(set(gains) - set(valid))
     if unknown:
         raise TypeError(
@@ -130,8 +136,8 @@ def make_agent(name: str, env: LayoutSource, *, tuned: bool = True, **gains: Any
             f"valid: {', '.join(valid) if valid else 'none'}"
         )
     kwargs: dict[str, Any] = {}
-    if tuned and valid:
-        kwargs.update({k: v for k, v in tuned_gains().get(name, {}).items() if k in valid})
+    if tuned and tunable:
+        kwargs.update({k: v for k, v in tuned_gains().get(name, {}).items() if k in tunable})
     kwargs.update(gains)
     cls = AGENTS[name]
     if cls.speed_dependent and is_scheduled(resolve_layout(env)[1]):

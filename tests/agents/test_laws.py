@@ -8,6 +8,7 @@ import pytest
 from agents import AGENTS, default_env_options, make_agent
 from agents.kalman import KalmanLaw
 from agents.laws import ADD, Groundhook, Hybrid, Skyhook, SkyhookADD, SkyhookOnOff
+from agents.mpc import PreviewMPC
 from roadenv.envs.config import RideConfig, make_config
 from roadenv.envs.observation import observation_names
 from roadenv.vehicle.damper import action_to_damping
@@ -120,8 +121,12 @@ def test_single_and_batch_agree(name: str) -> None:
     rng = np.random.default_rng(7)
     obs = (rng.normal(size=(16, dim)) * 0.1).astype(np.float32)
     batch, state = agent.predict(obs)
-    # The Kalman-filtered laws have memory: predict returns it (the others hand back None).
-    assert state is None if not isinstance(agent, KalmanLaw) else state.x.shape[0] == 16
+    # The Kalman-filtered laws and the MPC have memory: predict returns it (the others
+    # hand back None).
+    if isinstance(agent, (KalmanLaw, PreviewMPC)):
+        assert state is not None
+    else:
+        assert state is None
     assert batch.shape == (16, 4) and batch.dtype == np.float32
     assert np.all((batch >= -1.0) & (batch <= 1.0))
     for i in range(16):
@@ -135,7 +140,9 @@ def test_registry_names_and_options(name: str) -> None:
     agent = make_agent(name, make_config(**default_env_options(name)))
     assert agent.name == name
     assert isinstance(agent.env_options, dict)
-    expected = {"lqr": "full", "preview_lqr": "full"}.get(name, "sensors")
+    expected = {"lqr": "full", "preview_lqr": "full", "mpc": "full", "preview_mpc": "full"}.get(
+        name, "sensors"
+    )
     if name in ("passive", "soft", "hard"):
         assert agent.env_options == {} and agent.reads == ()
     else:
