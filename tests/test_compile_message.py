@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import roadenv
 from roadenv._numba import COMPILE_MESSAGE
 
@@ -58,6 +60,7 @@ def _run(folder: Path) -> tuple[dict, str]:
     return json.loads(res.stdout.strip().splitlines()[-1]), res.stderr
 
 
+@pytest.mark.integration
 def test_compile_message_only_when_the_cache_is_cold(tmp_path: Path) -> None:
     module = tmp_path / "kernel_module.py"
     module.write_text(MODULE.format(factor=3.0))
@@ -95,6 +98,7 @@ def test_compile_message_only_when_the_cache_is_cold(tmp_path: Path) -> None:
     assert err.count(COMPILE_MESSAGE) == 1
 
 
+@pytest.mark.integration
 def test_env_entry_point_is_silent_once_compiled() -> None:
     code = (
         "import numpy as np, roadenv.envs.ride_env as m; e = m.RoadRideEnv(); e.reset(seed=0); "

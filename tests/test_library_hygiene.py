@@ -6,6 +6,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 SCRIPT = r"""
 import importlib, inspect, json, pkgutil, warnings
 import matplotlib
@@ -47,6 +49,7 @@ print(json.dumps({"before": before, "after": after, "modules": len(names), "ours
 """
 
 
+@pytest.mark.integration
 def test_importing_every_module_sets_no_process_wide_state() -> None:
     out = subprocess.run(
         [sys.executable, "-c", SCRIPT], capture_output=True, text=True, timeout=300, check=True

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import roadenv
 
@@ -78,6 +79,7 @@ def _run(folder: Path) -> dict:
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.integration
 def test_serial_and_parallel_builds_have_their_own_cache_entries(tmp_path: Path) -> None:
     (tmp_path / "loop_module.py").write_text(MODULE)
     first = _run(tmp_path)

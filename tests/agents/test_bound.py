@@ -21,6 +21,7 @@ from roadenv.envs.config import make_config
 from roadenv.evaluation.rollout import env_for, rollout
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("condition", [("C", 70.0), ("D", 50.0)])
 def test_closed_form_matches_a_simulation_of_the_controller(condition: tuple[str, float]) -> None:
     """The simulation's mean over independent runs is within 4 standard errors of the
@@ -46,6 +47,7 @@ def test_riccati_and_lyapunov_forms_agree() -> None:
     assert np.abs(np.linalg.eigvals(d.closed_loop())).max() < 1.0
 
 
+@pytest.mark.integration
 def test_the_force_regularisation_is_negligible() -> None:
     # The limit at the regularising control weight is within 2e-4 per step of the one
     # at 100 times less (docs/baselines.md), and the force's own cost is below 1e-3 of it.
@@ -61,6 +63,7 @@ def test_the_force_regularisation_is_negligible() -> None:
     assert active_bound("C", 70.0).reward == pytest.approx(rewards[0], rel=1e-9)
 
 
+@pytest.mark.integration
 def test_more_preview_never_hurts() -> None:
     rewards = [active_bound("C", 70.0, preview_distance=d).reward for d in (0.0, 1.0, 3.0, 6.0)]
     assert all(b > a for a, b in zip(rewards, rewards[1:], strict=False))
@@ -81,6 +84,7 @@ def test_the_model_prices_the_passive_car_as_the_env_does(condition: tuple[str, 
     assert abs(model - r.mean()) < 0.02 * abs(r.mean()) + 3.0 * se, (model, r.mean(), se)
 
 
+@pytest.mark.integration
 def test_no_damper_law_reaches_the_active_limit() -> None:
     env = env_for(8, {"road_class": "C", "speed_kmh": 70.0, **make_agent_options()})
     law = make_agent("preview_lqr", env)

@@ -118,6 +118,7 @@ def test_the_estimate_converges_from_a_wrong_start() -> None:
     np.testing.assert_allclose(err[150:], ref_err[150:], rtol=0.1, atol=1e-5)
 
 
+@pytest.mark.integration
 def test_each_env_of_a_batch_has_its_own_filter() -> None:
     """A batch of three equals three single envs, each with its own memory; restarting
     env 1's filter (``episode_start``) changes env 1's commands only."""

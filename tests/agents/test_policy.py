@@ -182,6 +182,7 @@ def test_config_with_a_model_of_another_width_is_refused(tmp_path: Path) -> None
         load_policy(run)
 
 
+@pytest.mark.integration
 def test_frame_stack_acts_as_sb3s_vec_frame_stack() -> None:
     """A policy trained on VecFrameStack(VecNormalize(env)) acts the same when SB3Policy
     normalises and stacks the raw observations itself, across episode ends."""

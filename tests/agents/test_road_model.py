@@ -54,6 +54,7 @@ def test_ammon_coherence_matched_at_low_frequency(road_class: str) -> None:
     )
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("coherence", ["ammon", "none", "full"])
 def test_discrete_model_is_exact(coherence: str) -> None:
     model = road_model("C", coherence)

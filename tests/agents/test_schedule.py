@@ -30,6 +30,7 @@ def test_the_grid_holds_both_ends_and_the_multiples_of_the_step_between() -> Non
         schedule_speeds(80.0, 60.0)
 
 
+@pytest.mark.integration
 def test_make_agent_schedules_a_speed_dependent_law_only_when_the_speed_is_observed() -> None:
     law = make_agent("preview_lqr_kf", make_config(**DRAWN))
     assert isinstance(law, ScheduledLaw) and law.name == "preview_lqr_kf"
@@ -50,6 +51,7 @@ def test_make_agent_schedules_a_speed_dependent_law_only_when_the_speed_is_obser
         ScheduledLaw(PreviewLQRKF, make_config(**fixed))
 
 
+@pytest.mark.integration
 def test_each_env_runs_the_design_of_its_speed_command_for_command() -> None:
     """A batch of envs at drawn speeds: every env's commands are those of the law designed
     at the slowest grid speed at or above its own, run alone on that env, through new
@@ -114,6 +116,7 @@ def test_an_episode_runs_the_slowest_design_at_or_above_its_speed() -> None:
     np.testing.assert_array_equal(law.design_index(speed), [0, 0, 1, 1, 1, 2, 2, 2])
 
 
+@pytest.mark.integration
 def test_a_speed_outside_the_range_gets_a_design_of_its_own() -> None:
     """30 and 72 km/h, outside 60..70: designs at 30 and 75 km/h, built once, and each is
     the law designed for that speed; 59.995 km/h is 60's."""
@@ -125,6 +128,7 @@ def test_a_speed_outside_the_range_gets_a_design_of_its_own() -> None:
     np.testing.assert_allclose(law.design_lead(obs, state), 0.0, atol=1e-6)
 
 
+@pytest.mark.integration
 def test_below_a_low_end_off_the_step_the_low_end_is_the_design() -> None:
     """Range 42..58: 41 km/h runs the 42 design (at or above it), 38 km/h one of its own
     at 40; design_speeds lists every design built."""
@@ -171,6 +175,7 @@ def test_a_residual_on_a_scheduled_law_cannot_observe_its_estimate() -> None:
     assert isinstance(base.law, ScheduledLaw)
 
 
+@pytest.mark.integration
 def test_a_residual_sees_its_scheduled_designs_lead_on_the_speed() -> None:
     """The last network channel is v_design / v - 1: 0 at a grid speed, else the lead of
     the slowest design at or above the speed; one observation or a batch."""
@@ -195,6 +200,7 @@ def test_a_residual_sees_its_scheduled_designs_lead_on_the_speed() -> None:
     np.testing.assert_allclose(base.augment(obs, actions, memory)[:, col], 0.0, atol=1e-6)
 
 
+@pytest.mark.integration
 def test_a_residual_can_see_the_roads_roughness_from_the_preview() -> None:
     """roughness=True: the last channel is log10 of the mean squared slope between adjacent front
     preview points, averaged with the time constant ROUGHNESS_SECONDS, restarted at each

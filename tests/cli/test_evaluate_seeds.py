@@ -67,6 +67,7 @@ def group_doc(runs: Path, tmp_path_factory) -> dict:
     return _evaluate(tmp, "dir", ["--model", str(runs)])
 
 
+@pytest.mark.integration
 def test_seed_group_in_results_json(group_doc: dict) -> None:
     agents = group_doc["conditions"][0]["agents"]
     assert list(agents) == ["passive", "ppo-seeds"]
@@ -91,6 +92,7 @@ def test_seed_group_in_results_json(group_doc: dict) -> None:
     ]
 
 
+@pytest.mark.integration
 def test_glob_quoted_glob_and_directory_agree(runs: Path, group_doc: dict, tmp_path: Path) -> None:
     shell = _evaluate(tmp_path, "shell", ["--model", *_shell_glob(runs)])  # seeds.md skipped
     quoted = _evaluate(tmp_path, "quoted", ["--model", str(runs / "*")])
@@ -98,6 +100,7 @@ def test_glob_quoted_glob_and_directory_agree(runs: Path, group_doc: dict, tmp_p
     assert quoted == group_doc
 
 
+@pytest.mark.integration
 def test_each_run_scores_what_it_scores_alone(runs: Path, group_doc: dict, tmp_path: Path) -> None:
     alone = _evaluate(
         tmp_path, "alone", [a for s in SEEDS for a in ("--model", f"s{s}={runs / f'seed{s}'}")]
@@ -109,6 +112,7 @@ def test_each_run_scores_what_it_scores_alone(runs: Path, group_doc: dict, tmp_p
             assert v == alone[f"s{s}"][m]["mean"], (s, m)  # bit for bit
 
 
+@pytest.mark.integration
 def test_one_run_stays_a_plain_agent(runs: Path, tmp_path: Path) -> None:
     plain = _evaluate(tmp_path, "plain", ["--model", str(runs / "seed2")])
     named = _evaluate(tmp_path, "named", ["--model", f"ppo={runs / 'seed2'}"])
@@ -124,6 +128,7 @@ def test_one_run_stays_a_plain_agent(runs: Path, tmp_path: Path) -> None:
     assert doc["conditions"][0]["agents"]["run[2]"] == a
 
 
+@pytest.mark.integration
 def test_markdown_and_figures(runs: Path, tmp_path: Path, capsys) -> None:
     out = tmp_path / "md"
     assert (
@@ -140,6 +145,7 @@ def test_markdown_and_figures(runs: Path, tmp_path: Path, capsys) -> None:
     assert header[-1] == "run"
 
 
+@pytest.mark.integration
 def test_the_shell_expands_the_glob(runs: Path, group_doc: dict, tmp_path: Path) -> None:
     out = tmp_path / "sh"
     cmd = (f"{sys.executable} -m roadenv.cli.main evaluate --model {runs}/* {' '.join(FAST)} "

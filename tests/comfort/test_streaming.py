@@ -81,6 +81,7 @@ def _fused_step(sos: np.ndarray, state: np.ndarray, x: np.ndarray) -> np.ndarray
     return out
 
 
+@pytest.mark.integration
 def test_kernel_callable_from_prange_loop() -> None:
     rng = np.random.default_rng(15)
     x = rng.standard_normal((8, 300))

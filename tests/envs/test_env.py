@@ -51,6 +51,7 @@ def test_make_registered_env() -> None:
     assert set(info) >= {"reward_comfort", "weighted_acc", "tire_force", "deflection"}
 
 
+@pytest.mark.integration
 def test_make_with_module_prefix_in_fresh_interpreter() -> None:
     code = (
         "import gymnasium as gym; e = gym.make('roadenv:RoadRide-v0'); o, _ = e.reset(seed=1); "

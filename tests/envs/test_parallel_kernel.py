@@ -9,6 +9,7 @@ test drives the parallel one over several episodes with staggered autoresets.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from roadenv.envs.ride_env import RoadRideEnv
 from roadenv.envs.vector import RoadRideVectorEnv
@@ -36,6 +37,7 @@ def _same(a: object, b: object) -> bool:
     return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
 
 
+@pytest.mark.integration
 def test_parallel_kernel_vector_env_equals_single_envs() -> None:
     assert N_ENVS >= vc.PARALLEL_MIN_BATCH  # the vector env's core takes the parallel kernel
     seed = 40

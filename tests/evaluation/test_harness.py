@@ -190,6 +190,7 @@ def test_markdown_and_csv(result_two_conditions) -> None:
     assert len(lines) == 1 + 2 * 4 * len(METRICS)
 
 
+@pytest.mark.integration
 def test_save_writes_every_file(tmp_path, result_two_conditions) -> None:
     written = save(result_two_conditions, tmp_path / "out")
     names = sorted(p.name for p in written)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from pathlib import Path
 
 import numpy as np
@@ -120,25 +119,10 @@ def test_objective_figure_places_every_agent(result) -> None:
         plot_comfort_vs_tyre(result, space="absolute")
 
 
+@pytest.mark.integration
 def test_save_with_objectives(result, tmp_path: Path) -> None:
     written = save(result, tmp_path, objectives=True)
     for name in OBJECTIVE_FILES:
         assert tmp_path / name in written and (tmp_path / name).stat().st_size > 0
     plain = tmp_path / "plain"
     assert not any(p.name in OBJECTIVE_FILES for p in save(result, plain, plots=False))
-
-
-def test_cli_objectives_flag(tmp_path: Path) -> None:
-    from roadenv.cli.main import main
-
-    out = tmp_path / "e"
-    code = main(["evaluate", "--agents", "skyhook", "--episodes", "2", "--episode-seconds", "0.5",
-                 "--objectives", "--out", str(out), "--no-plots", "--no-progress"])  # fmt: skip
-    assert code == 0
-    text = (out / "objectives.md").read_text()
-    assert "| passive |" in text and "| skyhook |" in text
-    assert all(
-        math.isfinite(float(v))
-        for v in next(csv.DictReader((out / "objectives.csv").open())).values()
-        if v[:1].isdigit()
-    )

@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -13,7 +10,6 @@ import pytest
 
 import roadenv  # noqa: F401  (registers RoadRide-v0)
 from agents import default_env_options, make_agent
-from roadenv.cli.main import main
 from roadenv.envs.config import make_config
 from roadenv.evaluation import (
     Oracle,
@@ -25,7 +21,7 @@ from roadenv.evaluation import (
     to_dict,
     to_markdown,
 )
-from roadenv.evaluation.oracle import ReplayPolicy, episode_key, record_actions
+from roadenv.evaluation.oracle import ReplayPolicy, record_actions
 from roadenv.evaluation.results import ConditionResult, EvaluationResult
 from roadenv.evaluation.rollout import METRICS, env_for
 
@@ -57,6 +53,7 @@ def test_oracle_starts_from_lqr_and_beats_it(oracle_on_test_road) -> None:
     assert res.iterations <= 40 and res.evaluations >= res.iterations and res.seconds > 0.0
 
 
+@pytest.mark.integration
 def test_oracle_beats_preview_lqr_from_its_commands() -> None:
     """Started from the best causal law with the same preview, the oracle improves on it."""
     res = solve_oracle(SHORT, TEST_ROAD, warm_start="preview_lqr", maxiter=25)
@@ -179,57 +176,6 @@ def test_harness_solves_and_replays_the_oracle(evaluated) -> None:
         assert cond.roads_match
 
 
-def test_cli_writes_the_oracle_actions_and_they_replay(tmp_path: Path, capsys) -> None:
-    out = tmp_path / "res"
-    argv = ["evaluate", "--agents", "lqr,oracle", "--episodes", "2", "--seed", str(TEST_ROAD)]
-    argv += ["--episode-seconds", "2", "--oracle-maxiter", "15", "--conditions", "C:70,D:50"]
-    assert main([*argv, "--no-progress", "--out", str(out)]) == 0
-    assert "gap closed" in capsys.readouterr().out
-    names = {p.name for p in out.iterdir()}
-    assert {"oracle_actions.npz", "reward_per_step.png"} <= names
-    doc = json.loads((out / "results.json").read_text())
-    with open(out / "episodes.csv", newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["agent"] == "oracle"]
-    with np.load(out / "oracle_actions.npz") as z:
-        arrays = {k: z[k] for k in z.files}
-    assert sorted(arrays) == sorted(
-        episode_key(c, v, s)
-        for c, v in (("C", 70.0), ("D", 50.0))
-        for s in (TEST_ROAD, TEST_ROAD + 1)
-    )
-    assert "C70_24601" in arrays
-    for row in rows:
-        key = f"{row['road_class']}{row['speed_kmh']}_{row['seed']}"
-        actions = arrays[key]
-        assert actions.shape == (200, 4) and np.all(np.abs(actions) <= 1.0)
-        env = gym.make(
-            "RoadRide-v0",
-            road_class=row["road_class"],
-            speed_kmh=float(row["speed_kmh"]),
-            episode_seconds=2.0,
-        )
-        env.reset(seed=int(row["seed"]))
-        rewards = []
-        for a in actions:
-            _, r, term, trunc, _ = env.step(a)
-            rewards.append(r)
-            if term or trunc:
-                break
-        assert np.mean(rewards) == pytest.approx(float(row["mean_reward"]), rel=1e-6)
-    for cond in doc["conditions"]:
-        from agents.bound import active_bound_reward
-        from roadenv.envs.config import make_config
-
-        cfg = make_config(road_class=cond["road_class"], speed_kmh=cond["speed_kmh"],
-                          episode_seconds=2.0)  # fmt: skip
-        want = active_bound_reward(cond["road_class"], cond["speed_kmh"], cfg)
-        assert cond["active_bound_reward"] == pytest.approx(want, rel=1e-12)
-        assert cond["oracle"]["warm_start"] == "lqr" and cond["oracle"]["maxiter"] == 15
-        assert len(cond["oracle"]["seconds"]) == 2 and cond["oracle"]["seconds_per_road"] > 0
-        gaps = {a: v["gap_closed"] for a, v in cond["agents"].items()}
-        assert gaps["passive"] == 0.0 and gaps["oracle"] == 1.0 and 0.0 < gaps["lqr"] < 1.0
-
-
 def test_reward_figure_draws_the_oracle_and_the_active_limit(evaluated) -> None:
     from roadenv.evaluation.figures import plot_reward_per_step
 
@@ -254,7 +200,7 @@ def test_reward_figure_draws_the_oracle_and_the_active_limit(evaluated) -> None:
         )
 
 
-def test_bad_oracle_arguments_fail_before_work(tmp_path: Path, capsys) -> None:
+def test_bad_oracle_arguments_fail_before_work() -> None:
     with pytest.raises(ValueError, match="unknown agent 'lqx'"):
         Oracle(warm_start="lqx")
     with pytest.raises(ValueError, match="maxiter"):
@@ -270,10 +216,5 @@ def test_bad_oracle_arguments_fail_before_work(tmp_path: Path, capsys) -> None:
     with pytest.raises(ValueError, match="control_hz"):
         fast = make_agent("lqr", make_config(obs_mode="full", control_hz=200.0))
         solve_oracle(SHORT, TEST_ROAD, warm_start=fast)
-    out = tmp_path / "out"
-    argv = ["evaluate", "--agents", "oracle", "--oracle-warm-start", "nobody", "--episodes", "1"]
-    assert main([*argv, "--seed", str(TEST_ROAD), "--no-progress", "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "unknown agent 'nobody'" in err and not out.exists()
     with pytest.raises(ValueError, match="batch"):
         ReplayPolicy(np.zeros((2, 5, 4))).predict(np.zeros((3, 22)))

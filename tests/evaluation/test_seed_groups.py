@@ -249,6 +249,7 @@ def test_every_run_drives_the_roads_a_plain_agent_drives(law_group) -> None:
     assert "iqm" not in to_csv(alone).splitlines()[0].split(",")
 
 
+@pytest.mark.integration
 def test_seed_group_files_and_figures(law_group, tmp_path) -> None:
     res, _ = law_group
     written = {p.name for p in save(res, tmp_path)}

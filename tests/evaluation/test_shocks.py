@@ -9,25 +9,13 @@ import numpy as np
 import pytest
 
 from agents import make_agent
-from roadenv.cli.main import main
 from roadenv.envs.config import make_config
 from roadenv.envs.ride_env import RoadRideEnv
 from roadenv.evaluation import METRICS, evaluate, rollout, to_json, to_markdown
 from roadenv.evaluation.rollout import _road_digest, env_for
-from roadenv.road import generate_road
 
 POTHOLE = {"kind": "pothole", "position": 20.0, "height": 0.06, "length": 0.5, "side": "left"}
 OPTIONS = {"episode_seconds": 2.0, "obstacles": [POTHOLE]}
-
-
-@pytest.fixture(scope="module")
-def measured_csv(tmp_path_factory) -> Path:
-    """A 300 m class C road written as a measured two-track CSV (no longer periodic)."""
-    road = generate_road(77, road_class="C", length_m=300.0, dx=0.05)
-    path = tmp_path_factory.mktemp("roads") / "scan.csv"
-    rows = np.column_stack([road.x, road.left, road.right])
-    np.savetxt(path, rows, delimiter=",", header="x,z_left,z_right", comments="", fmt="%.12g")
-    return path
 
 
 def test_shock_metrics_equal_a_hand_computation_on_a_single_env_episode() -> None:
@@ -106,52 +94,6 @@ def test_a_bad_road_file_fails_before_any_episode(tmp_path: Path) -> None:
         evaluate({}, episodes=2, conditions=[(str(short), 50.0)], progress=False)
     with pytest.raises(ValueError, match="env_options must not set road_file"):
         evaluate({}, episodes=2, env_options={"road_file": str(short)}, progress=False)
-
-
-def test_cli_evaluate_road_file(tmp_path: Path, measured_csv: Path, capsys) -> None:
-    out = tmp_path / "res"
-    argv = ["evaluate", "--agents", "skyhook", "--road-file", str(measured_csv)]
-    argv += ["--speed-kmh", "50", "--speed-kmh", "30", "--episodes", "2"]
-    argv += ["--episode-seconds", "0.5", "--out", str(out), "--no-progress", "--no-plots"]
-    assert main(argv) == 0
-    assert "### Measured road scan.csv, 30 km/h" in capsys.readouterr().out
-    doc = json.loads((out / "results.json").read_text())
-    assert [(c["road_class"], c["speed_kmh"]) for c in doc["conditions"]] == [
-        (str(measured_csv), 50.0),
-        (str(measured_csv), 30.0),
-    ]
-
-
-@pytest.mark.parametrize(
-    "extra, message",
-    [
-        (["--road-class", "C"], "give either --road-file or --road-class/--conditions"),
-        (["--conditions", "C:70"], "give either --road-file or --road-class/--conditions"),
-    ],
-)
-def test_cli_road_file_errors(tmp_path: Path, measured_csv: Path, capsys, extra, message) -> None:
-    out = tmp_path / "res"
-    argv = ["evaluate", "--agents", "skyhook", "--road-file", str(measured_csv), *extra]
-    assert main([*argv, "--episodes", "2", "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and message in err
-    assert not out.exists()
-
-
-@pytest.mark.parametrize(
-    "path, message",
-    [
-        ("no/such/road.crg", "road_file must be an existing road file"),
-        ("road.txt", "--road-file must end in .crg, .csv or .npz"),
-    ],
-)
-def test_cli_bad_road_files(tmp_path: Path, capsys, path: str, message: str) -> None:
-    out = tmp_path / "res"
-    argv = ["evaluate", "--agents", "skyhook", "--road-file", path, "--episodes", "2"]
-    assert main([*argv, "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and message in err
-    assert not out.exists()
 
 
 def test_simulate_reports_the_peak_tyre_load_loss_per_corner() -> None:

@@ -154,6 +154,7 @@ def test_temporal_psd_at_speed() -> None:
     assert np.max(np.abs(err)) < 1.0, err
 
 
+@pytest.mark.integration
 def test_harmonic_superposition_same_psd() -> None:
     """Harmonic superposition (1000 cosines) gives the same PSD as the FFT method (1 dB)."""
     n = 2**16

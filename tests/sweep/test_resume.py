@@ -17,6 +17,8 @@ import pytest
 from roadenv.cli.main import main
 from tests.sweep.conftest import write_spec
 
+pytestmark = pytest.mark.integration
+
 pytest.importorskip("ray")
 ROOT = Path(__file__).resolve().parents[2]
 BUDGET = 6144

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 
-from roadenv.cli.main import main
 from roadenv.sweep import SpecError, load_spec, parse_spec
 from roadenv.sweep.spec import Axis, point_digest
 from tests.sweep.conftest import TINY_TRAIN, write_spec
@@ -257,19 +256,6 @@ def test_bad_toml_and_missing_file(tmp_path: Path) -> None:
         load_spec(bad)
     with pytest.raises(SpecError, match="no such spec file"):
         load_spec(tmp_path / "missing.toml")
-
-
-def test_cli_bad_spec_is_one_line_exit_2_and_starts_nothing(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    spec = write_spec(tmp_path / "s.toml", "seeds = [0]", tail='[grid]\n"env.reward.tyre" = []\n')
-    out = tmp_path / "out"
-    code = main(["sweep", str(spec), "--out", str(out)])
-    err = capsys.readouterr().err
-    assert code == 2
-    assert err.count("\n") == 1 and err.startswith("roadenv sweep: error: ")
-    assert "'env.reward.tyre' is empty" in err
-    assert not out.exists()  # nothing written, no Ray instance started
 
 
 def test_tiny_spec_of_the_tests_is_valid(tmp_path: Path) -> None:

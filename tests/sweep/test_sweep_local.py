@@ -15,7 +15,7 @@ from roadenv.sweep import run_sweep
 from roadenv.sweep.results import TAIL_COLUMNS
 from tests.sweep.conftest import write_spec
 
-pytestmark = pytest.mark.usefixtures("local_ray")
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("local_ray")]
 
 GRID = '[grid]\n"env.reward.tyre" = [0.3, 0.6]\n'
 

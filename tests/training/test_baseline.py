@@ -108,6 +108,7 @@ def test_bad_specs_are_refused() -> None:
         LawBaselineVecEnv(VecMonitor(inner), base).step_async(np.zeros((1, 4), np.float32))
 
 
+@pytest.mark.integration
 def test_a_baseline_run_trains_logs_true_rewards_and_resumes(tmp_path) -> None:
     """Through train(): the episodes it logs carry the true reward (about the law's,
     not the shaped one near 0), and a resumed run goes on with the baseline."""

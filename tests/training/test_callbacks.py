@@ -7,6 +7,8 @@ import signal
 import threading
 from pathlib import Path
 
+import pytest
+
 from roadenv.training import RunOptions, make_train_config, train
 from roadenv.training.callbacks import VALIDATION_CSV, SignalStop, read_csv
 
@@ -39,6 +41,7 @@ def test_signal_stop_in_the_main_thread_catches_and_restores() -> None:
     assert signal.getsignal(signal.SIGTERM) == before
 
 
+@pytest.mark.integration
 def test_train_reports_every_validation_to_the_hook(tmp_path: Path) -> None:
     cfg = make_train_config(
         "ppo", "ppo-fast", timesteps=2048, n_envs=4, env_kwargs={"episode_seconds": 1.0}

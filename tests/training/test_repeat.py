@@ -102,6 +102,7 @@ def _config(algo: str, k: int, residual: bool):  # type: ignore[no-untyped-def]
     return dataclasses.replace(cfg, preset=preset, env_kwargs=dict(SHORT))
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(
     ("algo", "residual"), [("ppo", True), ("sac", True), ("ppo", False)], ids=str
 )
@@ -184,6 +185,7 @@ def test_an_early_end_cuts_every_envs_decision() -> None:
     assert cut > 0
 
 
+@pytest.mark.integration
 def test_a_held_action_state_of_another_batch_is_refused(tmp_path: Path) -> None:
     cfg = _config("ppo", 2, False)
     train(cfg, RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0), tmp_path / "r")
@@ -203,6 +205,7 @@ def test_a_held_action_state_of_another_batch_is_refused(tmp_path: Path) -> None
         load_policy(tmp_path / "r")
 
 
+@pytest.mark.integration
 def test_the_periodic_validation_holds_the_action(tmp_path: Path) -> None:
     from unittest import mock
 

@@ -137,6 +137,7 @@ def _residual_config(steps: int, observe: str = "command", env: dict | None = No
     return dataclasses.replace(cfg, preset=preset, env_kwargs=env)
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(
     ("observe", "env"),
     [("command", SHORT), ("estimate", SHORT), ("change", SHORT), ("change", SCHEDULED)],

@@ -17,6 +17,7 @@ MODELS = Path(__file__).resolve().parents[2] / "models"
 FULL = (("ppo-full", "ppo"), ("sac", "sac"))
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(("name", "algo"), FULL)
 def test_shipped_policy_is_complete_and_acts(name: str, algo: str) -> None:
     run = MODELS / name
@@ -34,6 +35,7 @@ def test_shipped_policy_is_complete_and_acts(name: str, algo: str) -> None:
     assert rew.shape == (2,) and np.all(np.isfinite(rew))
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(("name", "algo"), FULL)
 def test_shipped_policy_meets_the_issue_targets(name: str, algo: str) -> None:
     """On the 50 test roads at C, 70 km/h: Wk -15 % or better, tyre load at most +5 %,
@@ -60,6 +62,7 @@ def test_shipped_policy_meets_the_issue_targets(name: str, algo: str) -> None:
 REALISTIC = (("ppo", 2), ("sac-n30", 1))
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(("name", "repeat"), REALISTIC)
 def test_the_realistic_policies_meet_their_four_targets(name: str, repeat: int) -> None:
     """models/ppo (the median of the five ppo-default seeds in models/ppo-seeds, acting
@@ -90,6 +93,7 @@ def test_the_realistic_policies_meet_their_four_targets(name: str, repeat: int) 
     assert check.reward >= 0.99 * check.reward_best_classical, check
 
 
+@pytest.mark.integration
 def test_the_general_policy_scores_as_the_readme_says() -> None:
     """models/ppo-general on the 50 test roads: its residual's law is scheduled on the
     observed speed and it sees the road's roughness; a better reward than preview_lqr_kf

@@ -113,6 +113,7 @@ def zoo_runs(tmp_path_factory) -> dict[str, Path]:
     return runs
 
 
+@pytest.mark.integration
 def test_zoo_run_folder_layout_is_recognised(zoo_runs: dict[str, Path]) -> None:
     run = zoo_runs["ppo"]
     assert (run / f"{ENV_ID}.zip").is_file() and (run / ENV_ID / "vecnormalize.pkl").is_file()
@@ -126,6 +127,7 @@ def test_zoo_run_folder_layout_is_recognised(zoo_runs: dict[str, Path]) -> None:
     assert find_zoo_run(ROOT / "models" / "ppo-full") is None  # a train.py run is not a zoo run
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("algo", list(TINY))
 def test_zoo_policy_is_bound_to_its_layout_and_normalised_as_rl_zoo3_does(
     zoo_runs: dict[str, Path], algo: str
@@ -160,6 +162,7 @@ def test_zoo_policy_is_bound_to_its_layout_and_normalised_as_rl_zoo3_does(
     assert not np.array_equal(pol.normalize(batch), batch)  # the statistics are applied
 
 
+@pytest.mark.integration
 def test_roadenv_evaluate_takes_a_zoo_run(zoo_runs: dict[str, Path], tmp_path: Path) -> None:
     from roadenv.cli.main import main
 
@@ -179,6 +182,7 @@ def test_roadenv_evaluate_takes_a_zoo_run(zoo_runs: dict[str, Path], tmp_path: P
     assert doc["conditions"][0]["roads_match"]
 
 
+@pytest.mark.integration
 def test_zoo_run_refusals(zoo_runs: dict[str, Path], tmp_path: Path) -> None:
     src = zoo_runs["ppo"]
     run = tmp_path / "ppo" / f"{ENV_ID}_1"
@@ -209,6 +213,7 @@ def test_zoo_run_refusals(zoo_runs: dict[str, Path], tmp_path: Path) -> None:
         check_policy_path(run)
 
 
+@pytest.mark.integration
 def test_optuna_tuning_runs(tmp_path: Path) -> None:
     # Two random trials of 512 steps, one evaluation episode of 1 s each (the command-line
     # env kwargs replace the file's, as in rl-zoo3).

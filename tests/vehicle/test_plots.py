@@ -8,10 +8,10 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from roadenv.cli.main import main
 from roadenv.plots.vehicle_plots import VehicleFigureCase, write_vehicle_figures
 
 
+@pytest.mark.integration
 def test_write_vehicle_figures(tmp_path: Path) -> None:
     case = VehicleFigureCase(duration=30.0, fs=250.0, nperseg=1024, sim_freqs=(1.0, 10.5))
     paths = write_vehicle_figures(tmp_path / "figs", case)
@@ -21,16 +21,3 @@ def test_write_vehicle_figures(tmp_path: Path) -> None:
         assert img.shape[0] > 400 and img.shape[1] > 600
         assert np.std(img) > 0.05  # not blank
     assert not list((tmp_path / "figs").glob(".*"))  # no temporary files left
-
-
-def test_cli_plot_vehicle_bad_out_is_one_line(tmp_path: Path, capsys) -> None:
-    f = tmp_path / "file.png"
-    f.write_text("x")
-    assert main(["plot-vehicle", "--out", str(f), "--duration", "30"]) == 2
-    assert capsys.readouterr().err.count("\n") == 1
-
-
-@pytest.mark.slow
-def test_cli_plot_vehicle_default(tmp_path: Path) -> None:
-    assert main(["plot-vehicle", "--out", str(tmp_path)]) == 0
-    assert (tmp_path / "transmissibility.png").stat().st_size > 50_000

@@ -84,6 +84,7 @@ def test_road_bad_extension(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.integration
 def test_road_subprocess(tmp_path: Path) -> None:
     out = tmp_path / "r.npz"
     ok = subprocess.run(
@@ -114,6 +115,7 @@ def test_road_subprocess(tmp_path: Path) -> None:
     assert not (tmp_path / "bad.npz").exists()
 
 
+@pytest.mark.integration
 def test_plot_road(tmp_path: Path) -> None:
     """All figures are written as PNG (short signals to keep the test fast)."""
     from roadenv.plots.road_plots import write_road_figures

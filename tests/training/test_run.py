@@ -1,4 +1,6 @@
-"""train.py end to end: smoke runs, save/load, resume, reproducibility, corrupted files.
+"""The trainer (roadenv.training.train): saved policies, reproducibility, resume rules,
+checkpoints, the sb3-contrib and n-step algorithms, two time scales, the validation-best
+model, budgets in whole rollouts (train.py itself: tests/cli/test_train.py).
 
 Budgets are tiny (a few thousand env steps); what is tested is the plumbing, not learning.
 """
@@ -8,79 +10,17 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from roadenv.training import RunOptions, make_train_config, train
+from roadenv.training import make_train_config, train
 from roadenv.training.checkpoint import CheckpointError, latest_checkpoint
-
-ROOT = Path(__file__).resolve().parents[2]
-QUIET = RunOptions(eval_episodes=0, progress_bar=False, checkpoint_freq=0)
+from tests.training.runs import QUIET, tiny
 
 
-def run_train(
-    *args: str, timeout: float = 300.0, env: dict[str, str] | None = None
-) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, str(ROOT / "train.py"), *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        cwd=ROOT,
-        env=env,
-    )
-
-
-def tiny(algo: str, steps: int, **kw: object):  # type: ignore[no-untyped-def]
-    preset = "ppo-fast" if algo == "ppo" else "sac-fast"
-    return make_train_config(algo, preset, timesteps=steps, n_envs=4, **kw)  # type: ignore[arg-type]
-
-
-@pytest.mark.parametrize(
-    ("algo", "steps", "extra"),
-    [("ppo", "1024", ("--env-kwarg", "reward.tyre=0.6")), ("sac", "2200", ())],
-)
-def test_train_py_smoke_run_writes_a_complete_run_directory(
-    tmp_path: Path, algo: str, steps: str, extra: tuple[str, ...]
-) -> None:
-    run = tmp_path / algo
-    preset = f"{algo}-fast"
-    scratch = tmp_path / "tmp"  # the system's temp directory, as the run sees it
-    scratch.mkdir()
-    proc = run_train(
-        "--algo", algo, "--preset", preset, "--timesteps", steps, "--n-envs", "2",
-        "--run-dir", str(run), "--eval-episodes", "2", "--baselines", "skyhook",
-        "--no-progress", *extra,
-        env={**os.environ, "TMPDIR": str(scratch)},
-    )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    # Nothing of ours outside the run directory: SB3 makes an SB3-<date> folder in the
-    # temp directory when it has no logger folder (torch may keep its own caches there).
-    assert [p.name for p in scratch.iterdir() if p.name.startswith("SB3-")] == []
-    for name in ("model.zip", "vecnormalize.pkl", "config.json", "command.txt",
-                 "training.json", "learning_curve.png", "episodes.csv"):  # fmt: skip
-        assert (run / name).is_file(), name
-    doc = json.loads((run / "config.json").read_text())
-    assert doc["algo"] == algo and doc["timesteps"] == int(steps)
-    assert "--timesteps" in (run / "command.txt").read_text()
-    assert json.loads((run / "training.json").read_text())["num_timesteps"] >= int(steps)
-    results = json.loads((run / "eval" / "results.json").read_text())
-    # The table scores on the default reward, whatever reward the policy trained on.
-    assert doc["env_kwargs"].get("reward", {}).get("tyre", 0.3) == (0.6 if extra else 0.3)
-    assert "reward" not in results["env_options"]
-    agents = results["conditions"][0]["agents"]
-    assert {"passive", "skyhook", run.name} <= set(agents)
-    assert "mean_reward" in agents[run.name]
-    # The printed table names the trained policy and passive.
-    assert "| passive |" in proc.stdout and f"| {run.name} |" in proc.stdout
-
-
+@pytest.mark.integration
 def test_saved_policy_acts_like_the_trained_model(tmp_path: Path) -> None:
     from agents import load_policy
     from roadenv import make_sb3_vec_env
@@ -104,6 +44,7 @@ def test_saved_policy_acts_like_the_trained_model(tmp_path: Path) -> None:
         raw, _, _, _ = venv.venv.step(expected)
 
 
+@pytest.mark.integration
 def test_same_seed_same_result(tmp_path: Path) -> None:
     from stable_baselines3 import PPO
 
@@ -120,85 +61,7 @@ def test_same_seed_same_result(tmp_path: Path) -> None:
     assert [r.rsplit(",", 1)[0] for r in ea] == [r.rsplit(",", 1)[0] for r in eb]
 
 
-def test_sigint_checkpoints_and_resume_continues_the_step_count(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    budget = 100_000
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            str(ROOT / "train.py"),
-            "--preset",
-            "ppo-fast",
-            "--timesteps",
-            str(budget),
-            "--n-envs",
-            "4",
-            "--run-dir",
-            str(run),
-            "--eval-episodes",
-            "0",
-            "--checkpoint-freq",
-            "2048",
-            "--no-progress",
-        ],  # fmt: skip
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        cwd=ROOT,
-    )
-    t0 = time.monotonic()
-    while not list((run / "checkpoints").glob("*/state.json")) and time.monotonic() - t0 < 120:
-        time.sleep(0.2)
-    os.kill(proc.pid, signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
-    assert "--resume" in out
-    stopped = latest_checkpoint(run).num_timesteps
-    assert 0 < stopped < budget
-    assert not (run / "model.zip").exists()  # an interrupted run has no final model
-    # Resume with fewer steps to go: raise nothing, continue from the checkpoint.
-    cfg_doc = json.loads((run / "config.json").read_text())
-    assert cfg_doc["timesteps"] == budget
-    res = run_train("--resume", str(run), "--no-progress", "--eval-episodes", "0", timeout=600)
-    assert res.returncode == 0, res.stderr
-    assert f"at {stopped:,} of {budget:,} steps" in res.stdout
-    done = json.loads((run / "training.json").read_text())["num_timesteps"]
-    assert budget <= done < budget + 4 * 256
-    steps = [int(r.split(",")[0]) for r in (run / "episodes.csv").read_text().splitlines()[1:]]
-    assert steps == sorted(steps) and steps[-1] <= done
-
-
-def test_resume_with_a_new_budget_trains_the_run_longer(tmp_path: Path) -> None:
-    import dataclasses
-
-    run = tmp_path / "run"
-    cfg = tiny("ppo", 1024)
-    train(cfg, QUIET, run, command="train.py --timesteps 1024")
-    res = train(dataclasses.replace(cfg, timesteps=2048), QUIET, run, resume=True,
-                command="train.py --resume run --timesteps 2048")  # fmt: skip
-    assert res.num_timesteps == 2048 and res.session_timesteps == 1024
-    doc = json.loads((run / "config.json").read_text())
-    assert doc["timesteps"] == 2048 and doc["budget_history"] == [1024]
-    assert (run / "command.txt").read_text().splitlines() == [
-        "train.py --timesteps 1024",
-        "train.py --resume run --timesteps 2048",
-    ]
-    assert latest_checkpoint(run).num_timesteps == 2048
-    # Resuming again at the new budget finds nothing to train and rewrites nothing.
-    files = [run / "model.zip", run / "training.json", latest_checkpoint(run).path / "state.json"]
-    before = [f.read_bytes() for f in files]
-    again = train(dataclasses.replace(cfg, timesteps=2048), QUIET, run, resume=True)
-    assert again.session_timesteps == 0 and again.num_timesteps == 2048
-    assert [f.read_bytes() for f in files] == before
-    # The command line: below the steps already trained is a clear error.
-    proc = run_train("--resume", str(run), "--timesteps", "1000", "--no-progress")
-    assert proc.returncode == 2 and "at least the 2,048 steps" in proc.stderr
-    # Any other field must still match.
-    proc = run_train("--resume", str(run), "--timesteps", "4096", "--n-envs", "8", "--no-progress")
-    assert proc.returncode == 2 and "n_envs" in proc.stderr
-    assert json.loads((run / "config.json").read_text())["timesteps"] == 2048
-
-
+@pytest.mark.integration
 def test_a_linear_learning_rate_budget_cannot_change(tmp_path: Path) -> None:
     import dataclasses
 
@@ -215,6 +78,7 @@ def test_a_linear_learning_rate_budget_cannot_change(tmp_path: Path) -> None:
     assert {n: (run / n).read_bytes() for n in before} == before
 
 
+@pytest.mark.integration
 def test_a_budget_raise_cut_short_before_its_first_checkpoint_resumes(tmp_path: Path) -> None:
     """config.json already at the new budget, the latest checkpoint still at the old one."""
     import dataclasses
@@ -241,6 +105,7 @@ def test_a_budget_raise_cut_short_before_its_first_checkpoint_resumes(tmp_path: 
         train(dataclasses.replace(cfg, timesteps=4096), QUIET, run, resume=True)
 
 
+@pytest.mark.integration
 def test_a_checkpoint_of_another_configuration_is_refused(tmp_path: Path) -> None:
     import dataclasses
 
@@ -255,98 +120,7 @@ def test_a_checkpoint_of_another_configuration_is_refused(tmp_path: Path) -> Non
         train(edited, QUIET, run, resume=True)
 
 
-def test_resume_rejects_mismatched_and_corrupted_checkpoints(tmp_path: Path) -> None:
-    run = tmp_path / "run"
-    train(tiny("ppo", 1024), QUIET, run)
-    # A different configuration than the saved one.
-    res = run_train("--resume", str(run), "--seed", "7", "--no-progress")
-    assert res.returncode == 2
-    assert res.stderr.count("\n") == 1 and "seed" in res.stderr
-    res = run_train("--resume", str(run), "--algo", "sac", "--no-progress")
-    assert res.returncode == 2 and "algo (saved 'ppo', given 'sac')" in res.stderr
-    # A corrupted checkpoint model.
-    ckpt = latest_checkpoint(run)
-    ckpt.model.write_bytes(b"not a zip")
-    with pytest.raises(CheckpointError, match="corrupted checkpoint file"):
-        train(tiny("ppo", 1024), QUIET, run, resume=True)
-    res = run_train("--resume", str(run), "--no-progress")
-    assert res.returncode == 2 and res.stderr.startswith("train.py: error:")
-    assert "Traceback" not in res.stderr
-
-
-def test_corrupted_model_file_is_a_clear_error(tmp_path: Path) -> None:
-    from agents import load_policy
-
-    run = tmp_path / "run"
-    train(tiny("ppo", 1024), QUIET, run)
-    (run / "model.zip").write_bytes(b"\x00garbage")
-    with pytest.raises(ValueError, match="model.zip.* not a valid SB3 model zip"):
-        load_policy(run)
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "roadenv.cli.main",
-            "evaluate",
-            "--agents",
-            "passive",
-            "--model",
-            str(run),
-            "--episodes",
-            "2",
-            "--out",
-            str(tmp_path / "ev"),
-        ],  # fmt: skip
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
-    assert proc.returncode != 0
-    assert "model.zip" in proc.stderr and "Traceback" not in proc.stderr
-    assert not (tmp_path / "ev").exists() or not any((tmp_path / "ev").iterdir())
-
-
-def test_bad_options_are_one_line_errors(tmp_path: Path) -> None:
-    for args, word in (
-        (["--timesteps", "0"], "timesteps"),
-        (["--n-envs", "0"], "n_envs"),
-        (["--env-kwarg", "speed_kmh=-5"], "speed_kmh"),
-        (["--env-kwarg", "no_such_option=1"], "no_such_option"),
-        (["--algo", "sac", "--preset", "ppo-fast"], "preset"),
-    ):
-        res = run_train(*args, "--run-dir", str(tmp_path / "x"), "--no-progress")
-        assert res.returncode == 2, args
-        assert res.stderr.startswith("train.py: error:") and word in res.stderr, res.stderr
-        assert not (tmp_path / "x").exists()
-
-
-def test_seeds_write_one_run_directory_per_seed_and_resume(tmp_path: Path) -> None:
-    parent = tmp_path / "study"
-    args = (
-        "--preset", "ppo-fast", "--timesteps", "512", "--n-envs", "2", "--seeds", "3,5",
-        "--run-dir", str(parent), "--eval-episodes", "0", "--no-progress",
-        "--env-kwarg", "episode_seconds=0.5",
-    )  # fmt: skip
-    proc = run_train(*args)
-    assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in parent.iterdir()) == ["seed3", "seed5"]
-    for seed in (3, 5):
-        doc = json.loads((parent / f"seed{seed}" / "config.json").read_text())
-        assert doc["seed"] == seed and doc["timesteps"] == 512
-        assert doc["train_env_seed"] == 1_000_000 + 1_000 * seed
-        assert (parent / f"seed{seed}" / "model.zip").is_file()
-    weights = (parent / "seed3" / "model.zip").read_bytes()
-    # The same command again resumes: both runs are complete, nothing is retrained.
-    again = run_train(*args)
-    assert again.returncode == 0, again.stderr
-    assert again.stdout.count("already complete") == 2
-    assert (parent / "seed3" / "model.zip").read_bytes() == weights
-    bad = run_train(*args[:-2], "--seed", "1")
-    assert bad.returncode == 2 and "give neither --seed nor --resume" in bad.stderr
-    dup = run_train("--seeds", "1,1", "--run-dir", str(tmp_path / "x"))
-    assert dup.returncode == 2 and "seed 1 is given twice" in dup.stderr
-
-
+@pytest.mark.integration
 @pytest.mark.parametrize("algo", ["tqc", "crossq"])
 def test_sb3_contrib_algorithms_train_save_and_load(tmp_path: Path, algo: str) -> None:
     from agents import load_policy
@@ -363,6 +137,7 @@ def test_sb3_contrib_algorithms_train_save_and_load(tmp_path: Path, algo: str) -
     assert (latest_checkpoint(tmp_path / algo).path / "replay_buffer.pkl").is_file()
 
 
+@pytest.mark.integration
 def test_an_n_step_sac_trains_on_n_step_targets(tmp_path: Path) -> None:
     from stable_baselines3 import SAC
     from stable_baselines3.common.buffers import NStepReplayBuffer
@@ -430,6 +205,7 @@ def test_the_reference_law_has_the_policys_information() -> None:
     }))  # fmt: skip
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("algo", ["sac", "tqc", "crossq"])
 def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(
     tmp_path: Path, algo: str
@@ -466,6 +242,7 @@ def test_a_slower_actor_learns_at_its_ratio_and_keeps_it_on_resume(
     assert doc["hyperparameters"]["actor_lr_ratio"] == 0.25
 
 
+@pytest.mark.integration
 def test_a_preset_that_keeps_its_best_checkpoint_validates_and_evaluates_it(
     tmp_path: Path,
 ) -> None:
@@ -508,6 +285,7 @@ def test_a_preset_that_keeps_its_best_checkpoint_validates_and_evaluates_it(
     assert policy_dir(run, dataclasses.replace(config, preset=final)) == run
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize(
     ("algo", "steps", "trained", "rollout"),
     [
@@ -541,6 +319,7 @@ def test_a_budget_rounded_up_to_whole_rollouts_is_said_and_is_the_bars_total(
     assert progress and progress[-1].startswith(f"training: {trained:,}/{trained:,} steps (100 %)")
 
 
+@pytest.mark.integration
 def test_a_whole_budget_is_not_said_to_be_rounded(tmp_path: Path) -> None:
     import io
 
