@@ -122,6 +122,7 @@ def test_the_batched_solve_equals_single_solves() -> None:
     assert isinstance(s3, PlanState) and s3.step.tolist() == [20, 20, 20]
 
 
+@pytest.mark.integration
 @pytest.mark.parametrize("name", ["preview_mpc", "mpc"])
 def test_the_mpc_beats_preview_lqr_on_a_test_road(name: str) -> None:
     env = RoadRideVectorEnv(1, obs_mode="full", **C70, **PREVIEW)
@@ -162,6 +163,7 @@ def _invariants(state: np.ndarray, road: np.ndarray, t: np.ndarray) -> np.ndarra
     return np.concatenate([state[:, 1:3], deflection, tyre, state[:, 7:14]], axis=1)
 
 
+@pytest.mark.integration
 def test_preview_mpc_kf_estimate_converges_from_a_wrong_start() -> None:
     """The Kalman estimate, started 1 cm, 10 mrad and 0.1 m/s off, gives after 1.5 s the
     car's state within 10 % (or 10 um, 10 um/s; 20 urad of roll, whose static part the

@@ -10,6 +10,9 @@ import pytest
 from roadenv.cli.main import main
 from roadenv.training.imitation import ImitationPreset, run_imitation
 
+#: These runs label, train or drive many roads: the integration tier.
+pytestmark = pytest.mark.integration
+
 SMALL = ImitationPreset(
     name="small",
     teacher_gains={"horizon": 8, "iterations": 1},

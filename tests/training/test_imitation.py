@@ -20,6 +20,9 @@ from roadenv.training.imitation import (
     set_distance_loss,
 )
 
+#: These runs label, train or drive many roads: the integration tier.
+pytestmark = pytest.mark.integration
+
 SMALL = ImitationPreset(
     name="small",
     teacher_gains={"horizon": 10, "iterations": 2},

@@ -7,9 +7,13 @@ import csv
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from agents import load_policy
 from roadenv.evaluation import evaluate
+
+#: These runs label, train or drive many roads: the integration tier.
+pytestmark = pytest.mark.integration
 
 STUDENT = Path(__file__).resolve().parents[2] / "models" / "mpc-student"
 ROADS = 4
