@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SAVED_CONFIGS = sorted(
     p.relative_to(ROOT).as_posix()
     for p in (*ROOT.glob("models/**/config.json"), *ROOT.glob("results/**/config.json"))
+    if not (p.parent / "imitation.json").is_file()  # a DAgger student: no PPO checkpoints
 )
 
 
@@ -43,9 +44,11 @@ def test_every_built_in_residual_law_is_in_the_registry(name: str) -> None:
     from agents.residual import check_residual
 
     p = get_preset(name)
-    check_residual(p.residual, p.residual_scale, p.residual_observe)
-    with pytest.raises(ValueError, match="residual: unknown agent"):
-        dataclasses.replace(p, residual=p.residual + "_x")
+    if p.residual is None:
+        return
+    check_residual(p.residual.law, p.residual.scale, p.residual.observe)
+    with pytest.raises(ValueError, match="unknown agent"):
+        dataclasses.replace(p.residual, law=p.residual.law + "_x")
 
 
 def test_a_linear_schedule_decays_the_learning_rate_to_zero() -> None:
