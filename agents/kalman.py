@@ -320,6 +320,9 @@ class KalmanLaw(Controller):
     reads = (*MEASURED, *corner_channels("damping"))
     default_env_options: dict[str, Any] = {"obs_mode": "sensors"}
     speed_dependent = True
+    #: Whether the law follows the reward's Wk filter itself (:meth:`comfort_filter_step`),
+    #: driven by the heave acceleration the corner accelerations give (``T^+ a``).
+    tracks_comfort_filter = False
 
     def __init__(self, env: LayoutSource, comfort_gain: float, control_weight: float) -> None:
         names, _ = resolve_layout(env)
@@ -345,6 +348,11 @@ class KalmanLaw(Controller):
         self._dt = kf.D.T
         self._ct = kf.C.T
         self._n = n
+        if self.tracks_comfort_filter:
+            aw, bw, _, _ = wk_state_space(self.design_config.control_hz)
+            self._aw_t = aw.T
+            self._bw = bw
+            self._heave = np.linalg.pinv(corner_matrix(self.params))[0]  # z'' from corner acc.
 
     def gains(self) -> dict[str, Any]:
         return {"comfort_gain": self.comfort_gain, "control_weight": self.control_weight}
@@ -361,8 +369,20 @@ class KalmanLaw(Controller):
             np.zeros((batch, self._n)),
             np.zeros((batch, 4)),
             np.zeros(batch, dtype=np.int64),
-            np.zeros((batch, 0)),
+            np.zeros((batch, self._aw_t.shape[0] if self.tracks_comfort_filter else 0)),
         )
+
+    def comfort_filter_step(
+        self, read: np.ndarray, state: FilterState, start: np.ndarray
+    ) -> np.ndarray:
+        """The Wk filter's state after this sample (n, 2 sections), ``state.w`` updated:
+        driven by the heave acceleration of the measured corner accelerations, at zero
+        where an episode starts (the env's filter has had no sample yet)."""
+        acc = read[:, self._acc] @ self._heave
+        w = state.w @ self._aw_t + acc[:, None] * self._bw[None, :]
+        w[start] = 0.0
+        state.w = w
+        return w
 
     def filter_step(
         self, read: np.ndarray, state: FilterState, start: np.ndarray
@@ -486,6 +506,7 @@ class PreviewLQRKF(KalmanLaw):
     """
 
     name = "preview_lqr_kf"
+    tracks_comfort_filter = True
     default_env_options: dict[str, Any] = {
         "obs_mode": "sensors",
         "preview_points": 10,
@@ -514,22 +535,10 @@ class PreviewLQRKF(KalmanLaw):
         ]
         self._kx = k[:, keep].T  # on the filter's state (same order without w)
         self._kw = k[:, idx["w"]].T
-        aw, bw, _, _ = wk_state_space(cfg.control_hz)
-        self._aw_t = aw.T
-        self._bw = bw
-        self._heave = np.linalg.pinv(corner_matrix(self.params))[0]  # z'' from corner accelerations
-
-    def new_state(self, batch: int) -> FilterState:
-        st = super().new_state(batch)
-        st.w = np.zeros((batch, self._aw_t.shape[0]))
-        return st
 
     def damping_from_estimate(
         self, x: np.ndarray, read: np.ndarray, state: FilterState, start: np.ndarray
     ) -> np.ndarray:
-        acc = read[:, self._acc] @ self._heave
-        w = state.w @ self._aw_t + acc[:, None] * self._bw[None, :]
-        w[start] = 0.0  # the env's Wk filter starts each episode at zero (no sample yet)
-        state.w = w
+        w = self.comfort_filter_step(read, state, start)
         force = -x @ self._kx - w @ self._kw
         return clipped_optimal(force, read[:, self._rate], self.c_min, self.c_max)

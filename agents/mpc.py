@@ -66,7 +66,7 @@ from agents.base import (
     restart_flags,
 )
 from agents.kalman import FilterState, KalmanLaw
-from agents.preview import preview_channel_names, wk_state_space
+from agents.preview import preview_channel_names
 from agents.road_model import fixed_speed
 from roadenv._numba import serial_and_parallel
 from roadenv._validation import check_nonnegative, check_positive_int
@@ -77,7 +77,7 @@ from roadenv.envs.config import RideConfig
 from roadenv.envs.observation import N_FULL_BASE, PREVIEW_SIDES, STATE_NAMES, n_filter_states
 from roadenv.vehicle import core as vc
 from roadenv.vehicle.damper import action_to_damping, action_to_damping_kernel, damping_to_action
-from roadenv.vehicle.model import corner_matrix, static_road_gain
+from roadenv.vehicle.model import static_road_gain
 
 #: Default horizon [control steps] and gradient evaluations per control step, chosen on
 #: six tuning roads at C 70 (``experiments/mpc_tuning``): 0.4 s and 5 evaluations gave
@@ -417,6 +417,23 @@ class RecedingHorizon:
         )  # fmt: skip
         return roads
 
+    def act(
+        self,
+        st: PlanState,
+        x0: np.ndarray,
+        c0: np.ndarray,
+        w0: np.ndarray,
+        px: np.ndarray,
+        pz: np.ndarray,
+        speeds: np.ndarray,
+    ) -> np.ndarray:
+        """The first commands (n, 4) float32 from the known state and road heights:
+        :meth:`roads`, then :meth:`solve`; ``w0`` (n, filter states) the Wk filter's."""
+        n = x0.shape[0]
+        roads = self.roads(px, pz, speeds)
+        w = np.asarray(w0).reshape(n, self.sos.shape[0], 2)
+        return self.solve(st, x0, c0, w, roads, speeds).astype(np.float32)
+
     def solve(
         self,
         st: PlanState,
@@ -472,7 +489,21 @@ def _check_preview(owner: str, preview: float | None, available: float) -> float
     return d
 
 
-class PreviewMPC(Controller):
+class _HorizonOptions:
+    """The receding horizon's options as attributes of a controller that holds one."""
+
+    horizon_solver: RecedingHorizon
+
+    @property
+    def horizon(self) -> int:
+        return self.horizon_solver.horizon
+
+    @property
+    def iterations(self) -> int:
+        return self.horizon_solver.iterations
+
+
+class PreviewMPC(_HorizonOptions, Controller):
     """Semi-active preview MPC on the ``full`` observation (module docstring).
 
     Args:
@@ -522,14 +553,6 @@ class PreviewMPC(Controller):
         lw = self.params.wheelbase
         v_lo = self.design_config.speed_range_kmh[0] / 3.6
         self._memory = 0 if self._rear_preview else int(math.ceil((lw + 0.5) / (v_lo * cfg.dt))) + 2
-
-    @property
-    def horizon(self) -> int:
-        return self.horizon_solver.horizon
-
-    @property
-    def iterations(self) -> int:
-        return self.horizon_solver.iterations
 
     def gains(self) -> dict[str, Any]:
         out: dict[str, Any] = {"horizon": self.horizon, "iterations": self.iterations}
@@ -617,10 +640,9 @@ class PreviewMPC(Controller):
         x0 = read[:, :14]
         c0 = action_to_damping(self.signals(read, "damping"), self.c_min, self.c_max)
         k0 = self._slot["comfort_filter_0"]
-        w0 = read[:, k0 : k0 + self._n_filter].reshape(-1, self._n_filter // 2, 2)
+        w0 = read[:, k0 : k0 + self._n_filter]
         px, pz = self.known_road(read, st, speeds)
-        roads = self.horizon_solver.roads(px, pz, speeds)
-        a = self.horizon_solver.solve(st, x0, c0, w0, roads, speeds).astype(np.float32)
+        a = self.horizon_solver.act(st, x0, c0, w0, px, pz, speeds)
         return (a[0] if single else a), st
 
     def damping(self, read: np.ndarray) -> np.ndarray:
@@ -638,7 +660,7 @@ class MPC(PreviewMPC):
     default_env_options: dict[str, Any] = {"obs_mode": "full"}
 
 
-class PreviewMPCKF(KalmanLaw):
+class PreviewMPCKF(_HorizonOptions, KalmanLaw):
     """``preview_mpc`` fed by ``preview_lqr_kf``'s Kalman filter, on the ``sensors`` observation.
 
     Args:
@@ -653,6 +675,7 @@ class PreviewMPCKF(KalmanLaw):
 
     name = "preview_mpc_kf"
     speed_dependent = False
+    tracks_comfort_filter = True
     default_env_options: dict[str, Any] = {
         "obs_mode": "sensors",
         "preview_points": 10,
@@ -690,18 +713,6 @@ class PreviewMPCKF(KalmanLaw):
         self._reg = (cum, idx["delta_L"], idx["delta_R"], idx["d0"].start)
         self._zeta = model.zeta.T  # (n, 4): the wheels' road heights
         self._gain = static_road_gain(self.params).T  # q = xi + z @ G^T
-        aw, bw, _, _ = wk_state_space(cfg.control_hz)
-        self._aw_t = aw.T
-        self._bw = bw
-        self._heave = np.linalg.pinv(corner_matrix(self.params))[0]
-
-    @property
-    def horizon(self) -> int:
-        return self.horizon_solver.horizon
-
-    @property
-    def iterations(self) -> int:
-        return self.horizon_solver.iterations
 
     def gains(self) -> dict[str, Any]:
         return {"horizon": self.horizon, "iterations": self.iterations}
@@ -743,20 +754,9 @@ class PreviewMPCKF(KalmanLaw):
             st = state
             start = restart_flags(self.name, episode_start, n)
         x, _ = self.filter_step(read, st.filter, start)
-        acc = read[:, self._acc] @ self._heave
-        w = st.filter.w @ self._aw_t + acc[:, None] * self._bw[None, :]
-        w[start] = 0.0  # the env's Wk filter starts each episode at zero
-        st.filter.w = w
+        w = self.comfort_filter_step(read, st.filter, start)
         self.horizon_solver.restart(st.plan, start)
         x0, px, pz = self.estimate(x)
-        speeds = np.full(n, self._speed)
         c0 = action_to_damping(read[:, self._damp], self.c_min, self.c_max)
-        roads = self.horizon_solver.roads(px, pz, speeds)
-        w0 = w.reshape(n, -1, 2)
-        a = self.horizon_solver.solve(st.plan, x0, c0, w0, roads, speeds).astype(np.float32)
+        a = self.horizon_solver.act(st.plan, x0, c0, w, px, pz, np.full(n, self._speed))
         return (a[0] if single else a), st
-
-    def new_state(self, batch: int) -> FilterState:
-        st = super().new_state(batch)
-        st.w = np.zeros((batch, self._aw_t.shape[0]))
-        return st
