@@ -41,8 +41,11 @@ LayoutSource = Any  # gym.Env | VectorEnv | SB3 VecEnv | RideConfig | Sequence[s
 class Policy(Protocol):
     """Anything with SB3's ``predict`` and the env options its observation needs."""
 
-    name: str
-    env_options: dict[str, Any] | None
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def env_options(self) -> dict[str, Any] | None: ...
 
     def predict(
         self,

@@ -37,9 +37,12 @@ are the top-level package :mod:`agents`, between the envs and the evaluation.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gymnasium.envs.registration import register, registry
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.vec_env import VecEnv
 
 __version__ = "0.1.0"
 
@@ -62,7 +65,7 @@ if MO_ENV_ID not in registry:
     )
 
 
-def make_sb3_vec_env(n_envs: int, seed: int | None = None, **env_kwargs: Any) -> Any:
+def make_sb3_vec_env(n_envs: int, seed: int | None = None, **env_kwargs: Any) -> VecEnv:
     """The native SB3 VecEnv of RoadRide-v0 (see :func:`roadenv.envs.sb3.make_sb3_vec_env`)."""
     from roadenv.envs.sb3 import make_sb3_vec_env as _make
 

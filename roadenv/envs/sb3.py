@@ -143,3 +143,17 @@ def make_sb3_vec_env(
     if monitor:
         venv = VecMonitor(venv)
     return venv
+
+
+def native_vec_env(venv: VecEnv, who: str = "this") -> RoadRideSB3VecEnv:
+    """The native RoadRide-v0 SB3 VecEnv under ``venv``'s wrappers (``venv.unwrapped``).
+
+    Raises:
+        TypeError: ``venv`` wraps another VecEnv (``who`` names what needs the native one).
+    """
+    native = venv.unwrapped
+    if not isinstance(native, RoadRideSB3VecEnv):
+        raise TypeError(
+            f"{who} needs the native RoadRide-v0 SB3 VecEnv underneath, got {type(native).__name__}"
+        )
+    return native

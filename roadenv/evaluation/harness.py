@@ -34,11 +34,12 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
 from agents import make_agent
+from agents.base import LayoutSource, Policy
 from roadenv._progress import progress_bar
 from roadenv._validation import check_positive_int
 from roadenv.envs.config import RideConfig, make_config
@@ -50,6 +51,9 @@ from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationRes
 from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
 from roadenv.evaluation.seeds import check_evaluation_seeds
 from roadenv.evaluation.stats import summarize
+
+if TYPE_CHECKING:
+    from roadenv.envs.vector import RoadRideVectorEnv
 
 #: Env options an agent's ``env_options`` may set (its observation layout: mode, preview,
 #: control rate); every other option is the evaluation's, the same for all agents.
@@ -81,7 +85,7 @@ class SeedGroup:
             ``predict`` (a group, an oracle).
     """
 
-    runs: Mapping[str, Any]
+    runs: Mapping[str, Policy]
 
     def __post_init__(self) -> None:
         runs = dict(self.runs)
@@ -154,7 +158,7 @@ def check_conditions(conditions: Sequence[tuple[str, float]]) -> list[tuple[str,
     return out
 
 
-def agent_env_options(name: str, agent: Any) -> dict[str, Any]:
+def agent_env_options(name: str, agent: Policy | Oracle) -> dict[str, Any]:
     """The options of :data:`POLICY_ENV_KEYS` that ``agent.env_options`` sets.
 
     Raises:
@@ -169,7 +173,7 @@ def agent_env_options(name: str, agent: Any) -> dict[str, Any]:
     return {k: opts[k] for k in POLICY_ENV_KEYS if k in opts}
 
 
-def bind_agent(name: str, agent: Any, env: Any) -> Any:
+def bind_agent(name: str, agent: Policy, env: LayoutSource) -> Policy:
     """``agent`` bound to ``env`` (an env or a RideConfig): its ``bind`` if it has one.
 
     An agent without ``bind`` that names its ``observation_names`` must name the env's;
@@ -180,10 +184,8 @@ def bind_agent(name: str, agent: Any, env: Any) -> Any:
     """
     names = observation_names(env) if isinstance(env, RideConfig) else env.observation_names
     try:
-        if callable(getattr(agent, "bind", None)):
-            bound = agent.bind(env)
-        else:
-            bound = agent
+        bind = getattr(agent, "bind", None)
+        bound: Policy = bind(env) if callable(bind) else agent
         own = getattr(bound, "observation_names", None)
         if own is not None and tuple(own) != tuple(names):
             raise ValueError(
@@ -194,6 +196,9 @@ def bind_agent(name: str, agent: Any, env: Any) -> Any:
     return bound
 
 
+#: What :func:`evaluate` drives: a policy (a controller of :mod:`agents`, a trained
+#: policy, anything with SB3's ``predict``), several runs of one recipe, or the oracle.
+Agent = Policy | SeedGroup | Oracle
 #: The active limit: (road class, speed km/h, the condition's RideConfig) -> the
 #: expected reward per step of the optimal active controller.
 ActiveBound = Callable[[str, float, RideConfig], float]
@@ -201,24 +206,22 @@ ActiveBound = Callable[[str, float, RideConfig], float]
 REPLAY_RTOL = 1e-9
 
 
-def _agent_record(agent: Any) -> dict[str, Any]:
+def _agent_record(agent: Agent) -> dict[str, Any]:
     if isinstance(agent, SeedGroup):
-        return {
-            "class": type(agent).__name__,
-            "runs": {
-                run: {
-                    **_agent_record(policy),
-                    **({"path": str(policy.path)} if getattr(policy, "path", None) else {}),
-                }
-                for run, policy in agent.runs.items()
-            },
-        }
+        runs = {run: _agent_record(p) | _run_path(p) for run, p in agent.runs.items()}
+        return {"class": type(agent).__name__, "runs": runs}
     gains = agent.gains() if hasattr(agent, "gains") else {}
     return {
         "class": type(agent).__name__,
         "gains": gains,
         "env_options": dict(getattr(agent, "env_options", {}) or {}),
     }
+
+
+def _run_path(policy: Policy) -> dict[str, str]:
+    """``{"path": ...}`` of a policy loaded from a run directory, else empty."""
+    path = getattr(policy, "path", None)
+    return {"path": str(path)} if path else {}
 
 
 def seed_group_values(runs: Mapping[str, Mapping[str, np.ndarray]]) -> dict[str, np.ndarray]:
@@ -305,7 +308,7 @@ def _mean_psd(
 
 
 def _env_kwargs(
-    base: Mapping[str, Any], name: str, agent: Any, road_class: str, speed_kmh: float
+    base: Mapping[str, Any], name: str, agent: Policy | Oracle, road_class: str, speed_kmh: float
 ) -> dict[str, Any]:
     """The env options ``agent`` drives a condition with: the evaluation's, its layout's
     (:func:`agent_env_options`) and the condition's (:func:`sensor_options`)."""
@@ -330,7 +333,7 @@ def sensor_options(kwargs: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _agent_config(
-    base: Mapping[str, Any], name: str, agent: Any, road_class: str, speed_kmh: float
+    base: Mapping[str, Any], name: str, agent: Policy | Oracle, road_class: str, speed_kmh: float
 ) -> RideConfig:
     try:
         return make_config(**_env_kwargs(base, name, agent, road_class, speed_kmh))
@@ -360,17 +363,17 @@ class _Condition:
         self.episodes, self.seed, self.psd, self.progress = episodes, seed, psd, progress
         self.result = ConditionResult(road_class=road_class, speed_kmh=speed_kmh)
         self._bar = bar
-        self._envs: dict[str, Any] = {}
+        self._envs: dict[str, RoadRideVectorEnv] = {}
         self.digests: set[str] = set()
 
-    def kwargs(self, name: str, agent: Any) -> dict[str, Any]:
+    def kwargs(self, name: str, agent: Policy | Oracle) -> dict[str, Any]:
         return _env_kwargs(self.base, name, agent, *self.key)
 
     def show(self, label: str) -> None:
         """Name the drive under way on the progress bar."""
         self._bar.set_postfix_str(f"{self.key[0]} {self.key[1]:g} km/h: {label}")
 
-    def rollout(self, label: str, policy: Any, kwargs: Mapping[str, Any]) -> Rollout:
+    def rollout(self, label: str, policy: Policy, kwargs: Mapping[str, Any]) -> Rollout:
         """``policy`` over the condition's roads in the env of ``kwargs`` (one drive)."""
         self.show(label)
         key = repr(sorted(kwargs.items()))
@@ -413,9 +416,9 @@ class _PolicyDriver:
 
     drives = 1
 
-    def __init__(self, name: str, policy: Any) -> None:
+    def __init__(self, name: str, policy: Policy) -> None:
         self.name, self.policy = name, policy
-        self._bound: dict[tuple[str, float], Any] = {}
+        self._bound: dict[tuple[str, float], Policy] = {}
 
     def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
         cfg = _agent_config(base, self.name, self.policy, road_class, speed_kmh)
@@ -487,7 +490,7 @@ class _OracleDriver:
         cond.record(self.name, r)
 
 
-def _driver(name: str, agent: Any) -> _Driver:
+def _driver(name: str, agent: Agent) -> _Driver:
     """The driver of agent ``name``: an oracle, a seed group or a plain policy."""
     if isinstance(agent, Oracle):
         return _OracleDriver(name, agent)
@@ -541,10 +544,10 @@ def _check_common_roads(cond: _Condition) -> None:
 
 
 # --- the evaluation --------------------------------------------------------------------
-def _agent_pool(agents: Mapping[str, Any], base: Mapping[str, Any]) -> dict[str, Any]:
+def _agent_pool(agents: Mapping[str, Agent], base: Mapping[str, Any]) -> dict[str, Agent]:
     """Name -> agent, passive first (nominal passive dampers of the evaluated car, added
     if absent); ValueError for an agent that cannot be driven."""
-    pool: dict[str, Any] = {}
+    pool: dict[str, Agent] = {}
     if REFERENCE not in agents:
         # Nominal passive dampers of the evaluated car (its c_min/c_max map the action).
         pool[REFERENCE] = make_agent(REFERENCE, make_config(**sensor_options(base)))
@@ -563,7 +566,7 @@ def _agent_pool(agents: Mapping[str, Any], base: Mapping[str, Any]) -> dict[str,
 
 
 def evaluate(
-    agents: Mapping[str, Any],
+    agents: Mapping[str, Agent],
     episodes: int,
     seed: int = 0,
     conditions: Sequence[tuple[str, float]] = DEFAULT_CONDITIONS,

@@ -22,6 +22,7 @@ import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
+from agents.base import Policy
 from roadenv._validation import check_positive
 from roadenv.envs.config import make_config
 from roadenv.envs.ride_env import RoadRideEnv
@@ -71,7 +72,7 @@ class ObstacleTrace:
 
 
 def obstacle_response(
-    agents: Mapping[str, Any],
+    agents: Mapping[str, Policy],
     env_options: Mapping[str, Any] | None = None,
     obstacles: Mapping[str, Mapping[str, Any]] | None = None,
     speed_kmh: float = 40.0,
@@ -113,8 +114,8 @@ def obstacle_response(
             "episode_seconds": math.ceil(reach / (speed / 3.6) * 10.0) / 10.0,
         }
         make_config(**options)  # every option checked before any episode
-        for agent in agents:
-            runs.append((name, dict(spec), agent, options))
+        for agent_name in agents:
+            runs.append((name, dict(spec), agent_name, options))
     traces = []
     for name, spec, agent_name, options in runs:
         env = RoadRideEnv(**options)
@@ -125,7 +126,7 @@ def obstacle_response(
 
 
 def _drive(
-    env: RoadRideEnv, agent: Any, agent_name: str, name: str, spec: dict[str, Any], seed: int
+    env: RoadRideEnv, agent: Policy, agent_name: str, name: str, spec: dict[str, Any], seed: int
 ) -> ObstacleTrace:
     obs, info = env.reset(seed=seed)
     core = env.core

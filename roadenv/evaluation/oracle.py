@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from agents import check_agent_name, default_env_options, make_agent
+from agents.base import Policy
 from roadenv._io import atomic_path
 from roadenv._progress import progress_bar
 from roadenv._validation import check_positive_int
@@ -124,7 +125,7 @@ def warm_start_agent(warm_start: Any, config: RideConfig) -> tuple[Any, RideConf
     return agent, cfg
 
 
-def record_actions(agent: Any, config: RideConfig, seed: int) -> np.ndarray:
+def record_actions(agent: Policy, config: RideConfig, seed: int) -> np.ndarray:
     """The actions (n_steps, 4) float32 ``agent`` takes in the episode ``config``, ``seed``.
 
     The agent drives a RoadRide-v0 env as a batch of one, the way the harness's rollout
@@ -317,6 +318,7 @@ class ReplayPolicy:
     """
 
     name = "replay"
+    env_options: dict[str, Any] = {}  # it reads no observation: any layout will do
 
     def __init__(self, actions: np.ndarray) -> None:
         a = np.asarray(actions, dtype=np.float32)

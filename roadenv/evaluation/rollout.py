@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -19,6 +19,10 @@ from roadenv.comfort import vdv_of_weighted
 from roadenv.comfort.metrics import RIDE_METRICS
 from roadenv.envs.mo_env import OBJECTIVES, TERMINAL_SHARE, reward_weight_vector
 from roadenv.vehicle.params import CORNERS
+
+if TYPE_CHECKING:
+    from agents.base import Policy
+    from roadenv.envs.vector import RoadRideVectorEnv
 
 #: Per-episode metrics: name -> (unit, definition). Lower is better for all but
 #: ``mean_reward``.
@@ -77,14 +81,14 @@ class Rollout:
     road_digest: str
 
 
-def env_for(episodes: int, env_kwargs: Mapping[str, Any]) -> Any:
+def env_for(episodes: int, env_kwargs: Mapping[str, Any]) -> RoadRideVectorEnv:
     """A RoadRideVectorEnv of ``episodes`` envs with these options."""
     from roadenv.envs.vector import RoadRideVectorEnv
 
     return RoadRideVectorEnv(num_envs=episodes, **dict(env_kwargs))
 
 
-def _road_digest(env: Any) -> str:
+def _road_digest(env: RoadRideVectorEnv) -> str:
     """A hash of the roads and the start offsets of the episodes just reset."""
     import hashlib
 
@@ -95,7 +99,7 @@ def _road_digest(env: Any) -> str:
     return h.hexdigest()[:16]
 
 
-def rollout(policy: Any, env: Any, seed: int, record: bool = True) -> Rollout:
+def rollout(policy: Policy, env: RoadRideVectorEnv, seed: int, record: bool = True) -> Rollout:
     """Run the first episode of every env of ``env`` (a RoadRideVectorEnv) under ``policy``.
 
     Args:

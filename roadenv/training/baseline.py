@@ -38,7 +38,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from agents.residual import ResidualBase
 from roadenv.envs import core as ec
-from roadenv.envs.sb3 import RoadRideSB3VecEnv
+from roadenv.envs.sb3 import native_vec_env
 
 
 class LawBaselineVecEnv(VecEnvWrapper):
@@ -52,12 +52,7 @@ class LawBaselineVecEnv(VecEnvWrapper):
     """
 
     def __init__(self, venv: VecEnv, base: ResidualBase) -> None:
-        native = venv.unwrapped
-        if not isinstance(native, RoadRideSB3VecEnv):
-            raise TypeError(
-                "LawBaselineVecEnv needs the native RoadRide-v0 SB3 VecEnv underneath, got "
-                f"{type(native).__name__}"
-            )
+        native = native_vec_env(venv, "LawBaselineVecEnv")
         base.check_layout(native)
         super().__init__(venv)
         self.base = base

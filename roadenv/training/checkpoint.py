@@ -30,11 +30,14 @@ import shutil
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from roadenv._io import atomic_write_text
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.vec_env import VecNormalize
 
 CHECKPOINT_DIR = "checkpoints"
 LATEST = "latest.json"
@@ -137,7 +140,7 @@ class Checkpoint:
 def save_checkpoint(
     run_dir: Path,
     model: Any,
-    vecnormalize: Any,
+    vecnormalize: VecNormalize,
     *,
     config_digest: str,
     extra_state: dict[str, Any] | None = None,

@@ -25,7 +25,7 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -58,6 +58,9 @@ from roadenv.training.config import (
     config_mismatch,
     train_config_from_document,
 )
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 #: config.json field: the budgets a run had before ``--resume --timesteps`` changed it.
 BUDGET_HISTORY = "budget_history"
@@ -120,7 +123,7 @@ def setup_torch(seed: int | None = None) -> None:
         torch.manual_seed(seed)
 
 
-def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None = None) -> Any:
+def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None = None) -> VecEnv:
     """The native SB3 VecEnv in a VecMonitor, seeded (fresh) or with restored RNG states;
     a residual recipe's law wraps it first (:class:`ResidualVecEnv`), and with
     ``residual.baseline`` the law's reward on the same roads is taken off the monitored
@@ -129,7 +132,7 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
     (:class:`~roadenv.training.repeat.ActionRepeatVecEnv`)."""
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from roadenv.envs.sb3 import make_sb3_vec_env
+    from roadenv.envs.sb3 import make_sb3_vec_env, native_vec_env
 
     with warnings.catch_warnings():
         # SB3 asks the env for render_mode before the env has set it.
@@ -142,7 +145,7 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
                 f"the checkpoint holds {len(rng_states)} env RNG states, the config {config.n_envs} envs"
             )
         for i, state in enumerate(rng_states):
-            venv.core.rngs[i] = ck.rng_from_json(state)
+            native_vec_env(venv, "a checkpoint's RNG states").core.rngs[i] = ck.rng_from_json(state)
     base = residual_base(config.to_dict())
     if base is not None:
         from roadenv.training.residual import ResidualVecEnv
@@ -161,7 +164,7 @@ def _base_env(config: TrainConfig, rng_states: Sequence[dict[str, Any]] | None =
     return venv
 
 
-def make_training_env(config: TrainConfig) -> Any:
+def make_training_env(config: TrainConfig) -> VecNormalize:
     """A fresh training env: native SB3 VecEnv, VecMonitor, VecNormalize (gamma matched)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
@@ -177,7 +180,7 @@ def make_training_env(config: TrainConfig) -> Any:
     )
 
 
-def with_frame_stack(venv: Any, config: TrainConfig) -> Any:
+def with_frame_stack(venv: VecEnv, config: TrainConfig) -> VecEnv:
     """``venv`` in SB3's ``VecFrameStack`` when the preset stacks frames, else ``venv``.
 
     The stack sits outside VecNormalize, so the policy stacks normalised observations
@@ -192,7 +195,7 @@ def with_frame_stack(venv: Any, config: TrainConfig) -> Any:
 
 
 def make_model(
-    config: TrainConfig, venv: Any, tensorboard_log: str | None = None, verbose: int = 0
+    config: TrainConfig, venv: VecEnv, tensorboard_log: str | None = None, verbose: int = 0
 ) -> Any:
     """A fresh SB3 model of the config's algorithm and preset on ``venv``."""
     return algo_class(config.algo)(
@@ -206,9 +209,11 @@ def make_model(
     )
 
 
-def env_rng_states(venv: Any) -> list[dict[str, Any]]:
+def env_rng_states(venv: VecEnv) -> list[dict[str, Any]]:
     """The RNG state of every env slot of the training env (through its wrappers)."""
-    return [ck.rng_state_to_json(g) for g in venv.unwrapped.core.rngs]
+    from roadenv.envs.sb3 import native_vec_env
+
+    return [ck.rng_state_to_json(g) for g in native_vec_env(venv, "env_rng_states").core.rngs]
 
 
 def read_saved_config(run_dir: Path) -> tuple[TrainConfig, dict[str, Any]]:
@@ -289,7 +294,7 @@ def prepare_fresh_run_dir(run_dir: Path, overwrite: bool) -> None:
     run_dir.mkdir(parents=True, exist_ok=True)
 
 
-def _save_run_files(run_dir: Path, model: Any, venv: Any) -> None:
+def _save_run_files(run_dir: Path, model: Any, venv: VecNormalize) -> None:
     """``model.zip`` and ``vecnormalize.pkl`` at the top of the run directory, atomically."""
     with atomic_path(run_dir / MODEL) as tmp:
         model.save(str(tmp))
@@ -320,14 +325,16 @@ def policy_dir(run_dir: str | Path, config: TrainConfig) -> Path:
     return best
 
 
-def _save_best(run_dir: Path, model: Any, venv: Any) -> None:
+def _save_best(run_dir: Path, model: Any, venv: VecNormalize) -> None:
     best = run_dir / BEST_DIR
     best.mkdir(exist_ok=True)
     _save_run_files(best, model, venv)
     shutil.copyfile(run_dir / CONFIG_JSON, best / CONFIG_JSON)
 
 
-def _validation_evaluator(config: TrainConfig, venv: Any, episodes: int) -> Any:
+def _validation_evaluator(
+    config: TrainConfig, venv: VecNormalize, episodes: int
+) -> Callable[[Any], dict[str, float]]:
     """``evaluate(model)``: deterministic episodes on the validation roads (fixed seeds).
 
     Besides the means of :data:`VALIDATION_METRICS`, it gives ``comfort_pct`` and
@@ -405,7 +412,7 @@ class _Session:
     config: TrainConfig
     options: RunOptions
     model: Any
-    venv: Any
+    venv: VecNormalize
     digest: str
     resumed: bool
     wall_offset: float = 0.0
@@ -509,7 +516,7 @@ def _resumed_session(
 
 def _load_checkpoint(
     ckpt: ck.Checkpoint, config: TrainConfig, options: RunOptions, tensorboard: str | None
-) -> tuple[Any, Any]:
+) -> tuple[VecNormalize, Any]:
     """(training env, model) of ``ckpt``, its RNG states restored; CheckpointError for a
     file that does not load or a step count that disagrees with ``state.json``."""
     from stable_baselines3.common.vec_env import VecNormalize
