@@ -72,9 +72,9 @@ from roadenv.rundir import ALGOS, CONFIG_JSON, bare_model_zip
 
 def active_bound_function() -> ActiveBound | None:
     """The active limit per condition for results.json's ``active_bound_reward``:
-    :func:`agents.bound.active_bound_reward` (the optimal active suspension with the
+    :func:`agents.active_limit.active_bound_reward` (the optimal active suspension with the
     shipped policies' 3 m preview, in closed form for the condition's ISO spectrum)."""
-    from agents.bound import active_bound_reward
+    from agents.active_limit import active_bound_reward
 
     return active_bound_reward
 

@@ -260,7 +260,7 @@ def test_cli_writes_the_oracle_actions_and_they_replay(tmp_path: Path, capsys) -
                 break
         assert np.mean(rewards) == pytest.approx(float(row["mean_reward"]), rel=1e-6)
     for cond in doc["conditions"]:
-        from agents.bound import active_bound_reward
+        from agents.active_limit import active_bound_reward
         from roadenv.envs.config import make_config
 
         cfg = make_config(road_class=cond["road_class"], speed_kmh=cond["speed_kmh"],
