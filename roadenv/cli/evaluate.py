@@ -46,6 +46,13 @@ KEY=VALUE`` for each RoadRide-v0 option it trained with (its observation layout)
 ``lqr`` by default), each agent's ``gap_closed``, and OUT/oracle_actions.npz::
 
     roadenv evaluate --agents passive,skyhook,lqr,oracle --episodes 20 --out results/oracle
+
+``--oracle-from DIR`` replays the oracle saved in an earlier run's DIR instead of
+solving it again (minutes per road), on the same roads and car; the observation's
+options (``sensor_noise``, ``preview_noise``, the layout) may differ::
+
+    roadenv evaluate --agents passive,preview_lqr_kf,oracle --oracle-from results/oracle \
+        --env-kwarg sensor_noise=0.02 --episodes 20 --out results/noisy
 """
 
 from __future__ import annotations
@@ -111,6 +118,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=DEFAULT_MAXITER,
         help=f"L-BFGS-B iterations of the oracle per road ({DEFAULT_MAXITER})",
+    )
+    p.add_argument(
+        "--oracle-from",
+        metavar="DIR",
+        help="replay the oracle saved by an earlier evaluation (its --out DIR) instead of "
+        "solving it: the same roads and car, observation options may differ; 'oracle' "
+        "must be among --agents",
     )
     p.add_argument(
         "--model",
@@ -495,6 +509,7 @@ def run(args: argparse.Namespace) -> int:
     from roadenv.envs.config import make_config
     from roadenv.evaluation import Oracle, SeedGroup, evaluate, save, to_markdown
     from roadenv.evaluation.harness import sensor_options
+    from roadenv.evaluation.oracle import SavedOracle
 
     make_config(**env_options, **({"preview_points": 1} if "preview_noise" in env_options else {}))
     # (a bad option fails here; preview_noise is checked as the previewing agents' option)
@@ -530,7 +545,11 @@ def run(args: argparse.Namespace) -> int:
         else:
             path = m.runs[0][1]
             pool[m.name] = load_policy(path, name=m.name, config=m.config_of(path))
-    if ORACLE in names:
+    if args.oracle_from is not None and ORACLE not in names:
+        raise ValueError("--oracle-from replays the oracle: add 'oracle' to --agents")
+    if args.oracle_from is not None:
+        pool[ORACLE] = SavedOracle(args.oracle_from)
+    elif ORACLE in names:
         pool[ORACLE] = Oracle(
             warm_start=pool[warm] if warm in model_names else warm,
             maxiter=args.oracle_maxiter,

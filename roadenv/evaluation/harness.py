@@ -46,7 +46,7 @@ from roadenv.envs.config import RideConfig, make_config
 from roadenv.envs.core import measured_road
 from roadenv.envs.observation import LAYOUT_OPTIONS, observation_names
 from roadenv.evaluation.aggregate import SeedAggregate, aggregate_seeds
-from roadenv.evaluation.oracle import Oracle, ReplayPolicy
+from roadenv.evaluation.oracle import Oracle, ReplayPolicy, SavedOracle
 from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult, is_road_file
 from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
 from roadenv.evaluation.seeds import check_evaluation_seeds
@@ -403,7 +403,9 @@ class _Driver(Protocol):
     #: Drives per condition (units of the progress bar).
     drives: int
 
-    def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
+    def prepare(
+        self, road_class: str, speed_kmh: float, base: Mapping[str, Any], seeds: range
+    ) -> None:
         """Check the agent can drive the condition (ValueError otherwise), before any
         episode runs; bind it to the env it will drive."""
 
@@ -420,7 +422,9 @@ class _PolicyDriver:
         self.name, self.policy = name, policy
         self._bound: dict[tuple[str, float], Policy] = {}
 
-    def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
+    def prepare(
+        self, road_class: str, speed_kmh: float, base: Mapping[str, Any], seeds: range
+    ) -> None:
         cfg = _agent_config(base, self.name, self.policy, road_class, speed_kmh)
         self._bound[road_class, speed_kmh] = bind_agent(self.name, self.policy, cfg)
 
@@ -440,9 +444,11 @@ class _SeedGroupDriver:
         self.runs = {run: _PolicyDriver(f"{name}/{run}", p) for run, p in group.runs.items()}
         self.drives = len(self.runs)
 
-    def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
+    def prepare(
+        self, road_class: str, speed_kmh: float, base: Mapping[str, Any], seeds: range
+    ) -> None:
         for run in self.runs.values():
-            run.prepare(road_class, speed_kmh, base)
+            run.prepare(road_class, speed_kmh, base, seeds)
 
     def drive(self, cond: _Condition) -> None:
         rollouts = {run: driver.rollout(cond) for run, driver in self.runs.items()}
@@ -466,10 +472,14 @@ class _OracleDriver:
     def __init__(self, name: str, oracle: Oracle) -> None:
         self.name, self.oracle = name, oracle
 
-    def prepare(self, road_class: str, speed_kmh: float, base: Mapping[str, Any]) -> None:
+    def prepare(
+        self, road_class: str, speed_kmh: float, base: Mapping[str, Any], seeds: range
+    ) -> None:
         cfg = _agent_config(base, self.name, self.oracle, road_class, speed_kmh)
         try:
             self.oracle.check(cfg)
+            if isinstance(self.oracle, SavedOracle):
+                self.oracle.check_roads(dict(base), road_class, speed_kmh, seeds)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"agent {self.name!r}: {exc}") from exc
 
@@ -640,7 +650,7 @@ def evaluate(
         if shared.road_file is not None:
             measured_road(shared)  # the file, and the obstacles on it
         for driver in drivers:
-            driver.prepare(cls, v, base)
+            driver.prepare(cls, v, base, range(seed, seed + episodes))
 
     results: list[ConditionResult] = []
     n_drives = sum(d.drives for d in drivers)

@@ -344,6 +344,143 @@ class ReplayPolicy:
         return self.actions[:, t], t + 1
 
 
+#: The env options a saved oracle may differ in from the evaluation that replays it:
+#: they change what a controller reads, never the car, the road or the reward.
+OBSERVATION_ONLY_OPTIONS = frozenset(LAYOUT_OPTIONS) | {"sensor_noise", "preview_noise"}
+
+
+class SavedOracle(Oracle):
+    """The oracle's commands saved by an earlier evaluation, replayed instead of solved.
+
+    ``roadenv evaluate --oracle-from DIR``. The oracle costs minutes per road; an
+    evaluation that adds agents (or observation noise) on roads already solved reuses
+    its commands: ``DIR/oracle_actions.npz`` (one array per episode,
+    :func:`episode_key`), with the rewards they earned (``DIR/episodes.csv``) and the
+    env options they were solved under (``DIR/results.json``). The harness replays
+    them and checks that each road pays the saved reward, as it checks a fresh
+    solution, so commands from another car or another road cannot pass unnoticed.
+
+    Args:
+        directory: an evaluation's output directory (``roadenv evaluate --out``) that
+            holds the oracle.
+
+    Raises:
+        ValueError: ``directory`` lacks the oracle's files, or they disagree.
+    """
+
+    def __init__(self, directory: Any) -> None:
+        import csv
+        import json
+        from pathlib import Path
+
+        root = Path(directory)
+        files = {n: root / n for n in ("oracle_actions.npz", "episodes.csv", "results.json")}
+        missing = [n for n, f in files.items() if not f.is_file()]
+        if missing:
+            raise ValueError(
+                f"--oracle-from {str(root)!r}: no {', '.join(missing)} there; give the --out "
+                "directory of a roadenv evaluate run with the oracle among its agents"
+            )
+        with np.load(files["oracle_actions.npz"]) as z:
+            self.actions = {k: np.asarray(z[k], dtype=np.float32) for k in z.files}
+        with open(files["episodes.csv"], newline="", encoding="utf-8") as f:
+            rows = [r for r in csv.DictReader(f) if r["agent"] == ORACLE]
+        terminated = {
+            episode_key(r["road_class"], float(r["speed_kmh"]), int(r["seed"])): (
+                float(r["terminated"]) > 0
+            )
+            for r in rows
+        }
+        doc = json.loads(files["results.json"].read_text(encoding="utf-8"))
+        # The optimised reward of each road, as the solving run recorded it.
+        self.rewards = {
+            episode_key(c["road_class"], float(c["speed_kmh"]), int(s)): float(r)
+            for c in doc.get("conditions", [])
+            if c.get("oracle")
+            for s, r in zip(c["oracle"]["seeds"], c["oracle"]["mean_reward"], strict=True)
+        }
+        self.terminated = terminated
+        if not self.actions or not (set(self.actions) == set(self.rewards) == set(terminated)):
+            raise ValueError(
+                f"--oracle-from {str(root)!r}: oracle_actions.npz, results.json and "
+                "episodes.csv name different episodes of the oracle (or none)"
+            )
+        self.directory = root
+        self.saved_env_options: dict[str, Any] = dict(doc.get("env_options") or {})
+        self.warm_start = f"saved in {root}"
+        self.maxiter = 0
+
+    def gains(self) -> dict[str, Any]:
+        return {"saved": str(self.directory)}
+
+    def check(self, config: RideConfig) -> None:
+        """Nothing to bind: :meth:`check_roads` checks the roads and the car."""
+
+    def check_roads(
+        self, env_options: dict[str, Any], road_class: str, speed_kmh: float, seeds: Iterable[int]
+    ) -> None:
+        """Refuse (ValueError) roads without saved commands, or a car, road or reward
+        other than the saved evaluation's (options beyond the observation's differ)."""
+        physical = {k: v for k, v in env_options.items() if k not in OBSERVATION_ONLY_OPTIONS}
+        saved = {
+            k: v for k, v in self.saved_env_options.items() if k not in OBSERVATION_ONLY_OPTIONS
+        }
+        if physical != saved:
+            raise ValueError(
+                f"--oracle-from {str(self.directory)!r} was solved with env options {saved}, "
+                f"this evaluation sets {physical}: only the observation's options "
+                f"({', '.join(sorted(OBSERVATION_ONLY_OPTIONS))}) may differ"
+            )
+        lost = [s for s in seeds if episode_key(road_class, speed_kmh, s) not in self.actions]
+        if lost:
+            held = sorted({k.rsplit("_", 1)[0] for k in self.actions})
+            raise ValueError(
+                f"--oracle-from {str(self.directory)!r} has no commands for {road_class} "
+                f"{speed_kmh:g} km/h road(s) {lost[0]}..{lost[-1]} ({len(lost)} roads); it "
+                f"holds {len(self.actions)} episodes at {', '.join(held)}"
+            )
+
+    def solve(
+        self,
+        config: RideConfig,
+        seeds: Iterable[int],
+        progress: bool = True,
+        desc: str = ORACLE,
+    ) -> list[OracleResult]:
+        """The saved commands and rewards of each road ``seeds`` of ``config``."""
+        out = []
+        for s in seeds:
+            key = episode_key(config.road_class, config.speed_kmh, int(s))
+            actions = self.actions[key]
+            if actions.shape != (config.n_steps, 4):
+                raise ValueError(
+                    f"--oracle-from {str(self.directory)!r}: episode {key} has "
+                    f"{actions.shape[0]} steps, this evaluation {config.n_steps}"
+                )
+            mean, terminated = self.rewards[key], self.terminated[key]
+            nan = float("nan")
+            out.append(
+                OracleResult(
+                    seed=int(s),
+                    actions=actions,
+                    reward=mean * config.n_steps,
+                    mean_reward=mean,
+                    steps=config.n_steps,
+                    terminated=terminated,
+                    warm_start_reward=nan,
+                    warm_start_mean_reward=nan,
+                    iterations=0,
+                    evaluations=0,
+                    seconds=0.0,
+                    history=np.zeros(0),
+                )
+            )
+        return out
+
+    def __repr__(self) -> str:
+        return f"SavedOracle({str(self.directory)!r})"
+
+
 def save_actions(path: Any, arrays: dict[str, np.ndarray]) -> None:
     """Write ``oracle_actions.npz`` (one (n_steps, 4) float32 array per episode) atomically."""
     named: dict[str, Any] = {k: np.asarray(v, dtype=np.float32) for k, v in arrays.items()}

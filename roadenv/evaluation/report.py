@@ -352,11 +352,15 @@ def _bounds_markdown(result: EvaluationResult, c: ConditionResult) -> str:
     parts = []
     rec = oracle_record(result, c)
     if rec is not None:
+        how = (
+            f"its commands saved in {rec['saved']}, replayed"
+            if "saved" in rec
+            else f"L-BFGS-B from {rec['warm_start']}'s commands, at most {rec['maxiter']} "
+            f"iterations, {rec['seconds_per_road']:.1f} s per road"
+        )
         parts.append(
             f"gap closed = (R - R_passive) / (R_oracle - R_passive), R the mean reward per "
-            f"step; {result.oracle} = the non-causal semi-active optimum on each road "
-            f"(L-BFGS-B from {rec['warm_start']}'s commands, at most {rec['maxiter']} "
-            f"iterations), {rec['seconds_per_road']:.1f} s per road."
+            f"step; {result.oracle} = the non-causal semi-active optimum on each road ({how})."
         )
     bound = c.active_bound_reward
     parts.append(
