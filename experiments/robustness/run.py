@@ -1,15 +1,18 @@
 """Robustness: the sensor-based controllers under sensor noise, preview error and payload.
 
-    python experiments/robustness/run.py [--roads 20] [--student models/mpc-student]
+    python experiments/robustness/run.py [--roads 50] [--student mpc-student=models/mpc-student]
+        [--oracle-from results/mpc-student]
 
-At C 70 km/h on test roads 0..ROADS-1, ``preview_lqr_kf``, ``preview_mpc_kf`` and the
+At C 70 km/h on test roads 0..ROADS-1, ``preview_lqr_kf``, ``preview_mpc_kf`` and each
 student drive with (a) sensor noise 0, 0.02 and 0.05 (the env's ``sensor_noise``),
 (b) preview height errors of 0, 2 and 5 mm (``preview_noise``), (c) both at 0.02 and 2 mm,
 and (d) a 300 kg payload the controllers do not know (their model is the nominal car).
-Gap closed is against passive dampers and the oracle of the same car on the same roads
-(the oracle knows the road and the car: noise does not touch it, the payload does).
-Each row is written to ``results.json`` as it finishes (a rerun resumes);
-``results.md`` holds the table.
+Gap closed is against passive dampers and the oracle of the same car on the same roads:
+noise does not touch the oracle (it reads no observation), so the nominal car's oracle is
+replayed from ``--oracle-from`` (an evaluation that solved it on these roads); the
+payload changes the car, so its oracle is solved here (warm-started from
+``preview_mpc``). Each row is written to ``results.json`` as it finishes (a rerun
+resumes); ``results.md`` holds the table.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import numpy as np
 from agents import load_policy
 from roadenv._io import atomic_path
 from roadenv.evaluation import Oracle, evaluate
+from roadenv.evaluation.oracle import SavedOracle
 
 HERE = Path(__file__).parent
 SETTINGS = {
@@ -34,42 +38,45 @@ SETTINGS = {
     "sensor noise 0.02 + preview error 2 mm": {"sensor_noise": 0.02, "preview_noise": 0.002},
     "payload 300 kg": {"payload_kg": 300.0},
 }
+LAWS = ("preview_lqr_kf", "preview_mpc_kf")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--roads", type=int, default=20)
-    ap.add_argument("--student", default="models/mpc-student")
+    ap.add_argument("--roads", type=int, default=50)
+    ap.add_argument(
+        "--student", action="append", default=None, metavar="NAME=PATH",
+        help="a student run (repeatable; default mpc-student=models/mpc-student)",
+    )  # fmt: skip
+    ap.add_argument("--oracle-from", default="results/mpc-student")
     args = ap.parse_args()
+    students = dict(
+        s.partition("=")[::2] for s in (args.student or ["mpc-student=models/mpc-student"])
+    )
     out = HERE / "results.json"
     doc = json.loads(out.read_text()) if out.exists() else {}
-    if doc.get("roads") != args.roads or doc.get("student") != args.student:
-        doc = {"roads": args.roads, "student": args.student, "rows": {}}
+    if doc.get("roads") != args.roads or doc.get("students") != students:
+        doc = {"roads": args.roads, "students": students, "rows": {}}
     from agents import make_agent
     from roadenv.envs.config import make_config
 
-    oracle_rewards: dict[str, list[float]] = doc.setdefault("oracle", {})
+    names = [*LAWS, *students]
     for label, options in SETTINGS.items():
         if label in doc["rows"]:
             continue
-        car = "payload" if "payload_kg" in options else "nominal"
-        student = load_policy(args.student, name="student")
-        layout = student.env_options or {}
-        agents = {
-            "preview_lqr_kf": make_agent("preview_lqr_kf", make_config(**layout)),
-            "preview_mpc_kf": make_agent("preview_mpc_kf", make_config(**layout)),
-            "student": student,
-        }
-        if car not in oracle_rewards:
-            agents["oracle"] = Oracle(warm_start="preview_mpc")
+        pool = {name: load_policy(path, name=name) for name, path in students.items()}
+        layout = next(iter(pool.values())).env_options or {}
+        agents = {law: make_agent(law, make_config(**layout)) for law in LAWS} | pool
+        nominal = "payload_kg" not in options
+        agents["oracle"] = (
+            SavedOracle(args.oracle_from) if nominal else Oracle(warm_start="preview_mpc")
+        )
         res = evaluate(agents, episodes=args.roads, env_options=options, psd=False)
         cond = res.conditions[0]
-        if car not in oracle_rewards:
-            oracle_rewards[car] = [float(o.mean_reward) for o in cond.oracle]
         passive = float(np.mean(cond.per_episode["passive"]["mean_reward"]))
-        oracle = float(np.mean(oracle_rewards[car]))
+        oracle = float(np.mean([o.mean_reward for o in cond.oracle]))
         row = {}
-        for name in ("preview_lqr_kf", "preview_mpc_kf", "student"):
+        for name in names:
             r = float(np.mean(cond.per_episode[name]["mean_reward"]))
             row[name] = {"reward": r, "gap_closed": (r - passive) / (oracle - passive)}
         row["passive"] = passive
@@ -84,16 +91,17 @@ def main() -> None:
         )
     lines = [
         f"C 70 km/h, {args.roads} test roads (seeds 0..{args.roads - 1}); reward per step and, in "
-        "brackets, the gap closed (passive 0, the same car's oracle 1). Student: "
-        f"`{args.student}`.",
+        "brackets, the gap closed (passive 0, the same car's oracle 1). Students: "
+        + ", ".join(f"{n} = `{p}`" for n, p in students.items())
+        + ".",
         "",
-        "| condition | preview_lqr_kf | preview_mpc_kf | student |",
-        "|---|---:|---:|---:|",
+        "| condition | " + " | ".join(names) + " |",
+        "|---|" + "---:|" * len(names),
     ]
-    for label in SETTINGS:
+    for label in [k for k in SETTINGS if k in doc["rows"]]:
         row = doc["rows"][label]
         cells = [f"{row[n]['reward']:.4f} ({row[n]['gap_closed']:.2f})"
-                 for n in ("preview_lqr_kf", "preview_mpc_kf", "student")]  # fmt: skip
+                 for n in names]  # fmt: skip
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     with atomic_path(HERE / "results.md") as tmp:
         tmp.write_text("\n".join(lines) + "\n")
