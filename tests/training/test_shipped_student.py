@@ -36,3 +36,51 @@ def test_the_student_drives_the_test_roads_as_committed() -> None:
     per = res.conditions[0].per_episode["student"]
     for metric in ("mean_reward", "body_acc_weighted_rms", "tire_load_rel_rms"):
         np.testing.assert_allclose(per[metric], _committed(metric), rtol=1e-6)
+
+
+SEEDS = STUDENT.parent / "mpc-student-seeds"
+SEED_RESULTS = STUDENT.parents[1] / "results" / "mpc-student-seeds"
+
+
+def test_every_seed_drives_the_test_roads_as_its_seed_group_evaluation_says() -> None:
+    """Each run of models/mpc-student-seeds pays, on its first roads, what
+    results/mpc-student-seeds/episodes.csv says (so the claims below are this code's)."""
+    with open(SEED_RESULTS / "episodes.csv", newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["agent"] == "mpc-student"]
+    runs = sorted(p.name for p in SEEDS.glob("seed*"))
+    assert runs == ["seed0", "seed1", "seed2"]
+    pool = {run: load_policy(SEEDS / run, name=run) for run in runs}
+    res = evaluate(pool, episodes=2, seed=0, progress=False, psd=False)
+    for run in runs:
+        saved = sorted((r for r in rows if r["run"] == run), key=lambda r: int(r["episode"]))
+        np.testing.assert_allclose(
+            res.conditions[0].per_episode[run]["mean_reward"],
+            [float(r["mean_reward"]) for r in saved[:2]],
+            rtol=1e-6,
+        )
+    # models/mpc-student is the median seed.
+    rewards = {
+        run: np.mean([float(r["mean_reward"]) for r in rows if r["run"] == run]) for run in runs
+    }
+    median = sorted(runs, key=rewards.get)[1]
+    assert (SEEDS / median / "model.zip").read_bytes() == (STUDENT / "model.zip").read_bytes()
+
+
+def test_the_seed_group_meets_the_issue_targets() -> None:
+    """On the 50 test roads at C 70 (the committed seed-group evaluation): at least 0.85
+    of the passive-to-oracle gap, Wk at least 15 % below passive, tyre load no more than
+    5 % above, no more bump contacts, and a reward better than preview_lqr_kf's and
+    sac-n30's with a 95 % interval over the seeds that excludes them."""
+    import json
+
+    doc = json.loads((SEED_RESULTS / "results.json").read_text())
+    assert doc["episodes"] == 50 and doc["seed"] == 0
+    (cond,) = doc["conditions"]
+    s = cond["agents"]["mpc-student"]
+    assert s["seeds"] == 3
+    assert s["gap_closed"] >= 0.85
+    assert s["body_acc_weighted_rms"]["vs_passive_pct"] <= -15.0
+    assert s["tire_force_rms"]["vs_passive_pct"] <= 5.0
+    assert s["bump_contacts"]["mean"] <= cond["agents"]["passive"]["bump_contacts"]["mean"]
+    for other in ("preview_lqr_kf", "sac-n30"):
+        assert s["reward_versus"][other]["ci95_pct"][0] > 0.0, other
