@@ -32,6 +32,7 @@ INFORMATION = {
     "ppo": "sensors, preview",
     "sac-n30": "sensors, preview",
     "mpc-student": "sensors, preview",
+    "mpc-student-general": "sensors, preview, speed",
     "ppo-full": "full state, preview",
     "sac": "full state, preview",
     "oracle": "the whole road",
@@ -41,6 +42,7 @@ LABELS = {
     "ppo": "`models/ppo` (PPO, `ppo-default`)",
     "sac-n30": "`models/sac-n30` (SAC)",
     "mpc-student": "`models/mpc-student` (DAgger)",
+    "mpc-student-general": "`models/mpc-student-general` (DAgger, B to D, 40 to 110 km/h)",
     "ppo-full": "`models/ppo-full` (PPO)",
     "sac": "`models/sac` (SAC)",
 }
@@ -97,7 +99,8 @@ def table(path: Path = DEFAULT, extras: tuple[Path, ...] | None = None) -> str:
 
 
 def _extra_rows(doc: dict, path: Path) -> list[str]:
-    """Rows of the agents of ``path`` (not passive), gap closed against ``doc``'s oracle."""
+    """Rows of the agents of ``path`` (not passive, nor an oracle it replayed), gap closed
+    against ``doc``'s oracle."""
     extra = json.loads(path.read_text())
     extra["_path"] = str(path)
     keys = [(c["road_class"], c["speed_kmh"]) for c in doc["conditions"]]
@@ -108,7 +111,7 @@ def _extra_rows(doc: dict, path: Path) -> list[str]:
         raise ValueError(f"{path}: its passive dampers did not drive the benchmark's roads")
     rows = []
     for name in extra["agents"]:
-        if name == "passive":
+        if name in ("passive", "oracle"):
             continue
         gaps = []
         for c, e in zip(doc["conditions"], extra["conditions"], strict=True):
