@@ -270,12 +270,21 @@ class SB3Policy:
         """The model's actions on normalised observations, through the frame stack."""
         if self.frame_stack > 1:
             obs, state = self.stack(obs, state, episode_start)
-            actions, _ = self.model.predict(obs, deterministic=deterministic)
-        else:
-            actions, state = self.model.predict(
-                obs, state=state, episode_start=episode_start, deterministic=deterministic
-            )
-        return np.clip(np.asarray(actions, dtype=np.float32), -1.0, 1.0), state
+        return np.clip(self._forward(obs, deterministic), -1.0, 1.0), state
+
+    def _forward(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
+        """The network's actions on a (batch of) model input(s): what ``model.predict``
+        returns for PPO, SAC, TQC and CrossQ on this Box action space (``[-1, 1]^4``,
+        where SB3's rescaling is the identity), without its per-call checks and
+        conversions (most of a batch of one's time). Memoryless, as every policy here."""
+        import torch
+
+        single = obs.ndim == 1
+        x = torch.as_tensor(obs[None, :] if single else obs, device=self.model.policy.device)
+        with torch.no_grad():
+            actions = self.model.policy._predict(x, deterministic=deterministic)
+        out = actions.cpu().numpy().astype(np.float32, copy=False)
+        return out[0] if single else out
 
     def stack(
         self, obs: np.ndarray, stacked: np.ndarray | None, episode_start: np.ndarray | None

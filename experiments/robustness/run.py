@@ -10,8 +10,10 @@ and (d) a 300 kg payload the controllers do not know (their model is the nominal
 Gap closed is against passive dampers and the oracle of the same car on the same roads:
 noise does not touch the oracle (it reads no observation), so the nominal car's oracle is
 replayed from ``--oracle-from`` (an evaluation that solved it on these roads); the
-payload changes the car, so its oracle is solved here (warm-started from
-``preview_mpc``). Each row is written to ``results.json`` as it finishes (a rerun
+payload changes the car, so its oracle would have to be solved again (about 40 minutes
+for 50 roads on 2 cores): with ``--payload-oracle`` it is (warm-started from
+``preview_mpc``), otherwise the payload row gives each controller's reward and its gain
+over passive dampers on the loaded car, without a gap closed. Each row is written to ``results.json`` as it finishes (a rerun
 resumes); ``results.md`` holds the table.
 """
 
@@ -49,6 +51,7 @@ def main() -> None:
         help="a student run (repeatable; default mpc-student=models/mpc-student)",
     )  # fmt: skip
     ap.add_argument("--oracle-from", default="results/mpc-student")
+    ap.add_argument("--payload-oracle", action="store_true", help="solve the loaded car's oracle")
     args = ap.parse_args()
     students = dict(
         s.partition("=")[::2] for s in (args.student or ["mpc-student=models/mpc-student"])
@@ -67,18 +70,19 @@ def main() -> None:
         pool = {name: load_policy(path, name=name) for name, path in students.items()}
         layout = next(iter(pool.values())).env_options or {}
         agents = {law: make_agent(law, make_config(**layout)) for law in LAWS} | pool
-        nominal = "payload_kg" not in options
-        agents["oracle"] = (
-            SavedOracle(args.oracle_from) if nominal else Oracle(warm_start="preview_mpc")
-        )
+        if "payload_kg" not in options:
+            agents["oracle"] = SavedOracle(args.oracle_from)
+        elif args.payload_oracle:
+            agents["oracle"] = Oracle(warm_start="preview_mpc")
         res = evaluate(agents, episodes=args.roads, env_options=options, psd=False)
         cond = res.conditions[0]
         passive = float(np.mean(cond.per_episode["passive"]["mean_reward"]))
-        oracle = float(np.mean([o.mean_reward for o in cond.oracle]))
+        oracle = float(np.mean([o.mean_reward for o in cond.oracle])) if cond.oracle else None
         row = {}
         for name in names:
             r = float(np.mean(cond.per_episode[name]["mean_reward"]))
-            row[name] = {"reward": r, "gap_closed": (r - passive) / (oracle - passive)}
+            gap = None if oracle is None else (r - passive) / (oracle - passive)
+            row[name] = {"reward": r, "gap_closed": gap, "vs_passive_pct": 100 * (r / passive - 1)}
         row["passive"] = passive
         row["oracle"] = oracle
         doc["rows"][label] = row
@@ -86,12 +90,13 @@ def main() -> None:
             tmp.write_text(json.dumps(doc, indent=2) + "\n")
         print(
             label,
-            {k: round(v["gap_closed"], 3) for k, v in row.items() if isinstance(v, dict)},
+            {k: v["reward"] for k, v in row.items() if isinstance(v, dict)},
             flush=True,
         )
     lines = [
         f"C 70 km/h, {args.roads} test roads (seeds 0..{args.roads - 1}); reward per step and, in "
-        "brackets, the gap closed (passive 0, the same car's oracle 1). Students: "
+        "brackets, the gap closed (passive 0, the same car's oracle 1; where the loaded "
+        "car's oracle was not solved, the change of the reward against passive). Students: "
         + ", ".join(f"{n} = `{p}`" for n, p in students.items())
         + ".",
         "",
@@ -100,8 +105,13 @@ def main() -> None:
     ]
     for label in [k for k in SETTINGS if k in doc["rows"]]:
         row = doc["rows"][label]
-        cells = [f"{row[n]['reward']:.4f} ({row[n]['gap_closed']:.2f})"
-                 for n in names]  # fmt: skip
+        cells = [
+            f"{row[n]['reward']:.4f} ("
+            + (f"{row[n]['gap_closed']:.2f}" if row[n]["gap_closed"] is not None
+               else f"{row[n]['vs_passive_pct']:+.1f} % vs passive")
+            + ")"
+            for n in names
+        ]  # fmt: skip
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     with atomic_path(HERE / "results.md") as tmp:
         tmp.write_text("\n".join(lines) + "\n")
