@@ -82,7 +82,11 @@ def main() -> None:
         for name in names:
             r = float(np.mean(cond.per_episode[name]["mean_reward"]))
             gap = None if oracle is None else (r - passive) / (oracle - passive)
-            row[name] = {"reward": r, "gap_closed": gap, "vs_passive_pct": 100 * (r / passive - 1)}
+            row[name] = {
+                "reward": r,
+                "gap_closed": gap,
+                "vs_passive_pct": 100 * (r - passive) / abs(passive),
+            }
         row["passive"] = passive
         row["oracle"] = oracle
         doc["rows"][label] = row
@@ -96,7 +100,7 @@ def main() -> None:
     lines = [
         f"C 70 km/h, {args.roads} test roads (seeds 0..{args.roads - 1}); reward per step and, in "
         "brackets, the gap closed (passive 0, the same car's oracle 1; where the loaded "
-        "car's oracle was not solved, the change of the reward against passive). Students: "
+        "car's oracle was not solved, the change of the reward on passive's, positive is better). Students: "
         + ", ".join(f"{n} = `{p}`" for n, p in students.items())
         + ".",
         "",
@@ -108,7 +112,7 @@ def main() -> None:
         cells = [
             f"{row[n]['reward']:.4f} ("
             + (f"{row[n]['gap_closed']:.2f}" if row[n]["gap_closed"] is not None
-               else f"{row[n]['vs_passive_pct']:+.1f} % vs passive")
+               else f"{row[n]['vs_passive_pct']:+.1f} % on passive")
             + ")"
             for n in names
         ]  # fmt: skip
