@@ -312,10 +312,13 @@ def stack_frames(
     if stacked is None or np.shape(stacked) != (n, width):
         new = np.zeros((n, width), dtype=np.float32)
     else:
-        new = np.roll(np.asarray(stacked, dtype=np.float32), -d, axis=1)
+        new = np.empty((n, width), dtype=np.float32)
+        new[:, : width - d] = stacked[:, d:]
         if episode_start is not None:
-            new[np.asarray(episode_start, dtype=bool).reshape(n)] = 0.0
-    new[:, -d:] = batch
+            restart = np.asarray(episode_start, dtype=bool).reshape(n)
+            if restart.any():
+                new[restart] = 0.0
+    new[:, width - d :] = batch
     return (new[0] if single else new), new
 
 

@@ -4,8 +4,10 @@
     ``predict`` per control step (mean and 99th percentile over a 10 s episode at C 70,
     the env's step excluded) and per 10 s episode, for ``preview_lqr``,
     ``preview_lqr_kf``, ``mpc``, ``preview_mpc`` and ``preview_mpc_kf`` at their default
-    settings, and for any ``--model`` given (e.g. a student network); the ratio of each
-    to ``preview_mpc`` and the real-time margin (the control period is 10 ms).
+    settings, and for any ``--model`` given (e.g. a student network: through
+    ``agents.load_policy``, and exported to ONNX and run by ``agents.OnnxPolicy`` on one
+    onnxruntime thread, as an ECU would run it); the ratio of each to ``preview_mpc``
+    and the real-time margin (the control period is 10 ms). torch runs on one thread.
 (b) Throughput on every core: ``preview_mpc`` driving ``--roads`` roads at once (one
     vector env, the solves of a step in one parallel call), and the wall time this gives
     for the benchmark's 20 roads x 3 conditions.
@@ -62,6 +64,9 @@ def main() -> None:
     print(f"os.cpu_count() = {cores}; numba threads: {threads}")
     rows = []
     numba.set_num_threads(1)
+    import torch
+
+    torch.set_num_threads(1)
     from agents import load_policy
 
     entries = [(name, default_env_options(name), name) for name in LAWS]
@@ -88,6 +93,9 @@ def main() -> None:
               f"{reward:13.4f}")  # fmt: skip
     print(f"preview_mpc: {1e3 * ref:.2f} ms per step = {100 * ref / 0.01:.0f} % of the 10 ms "
           "control period (target < 5 ms)")  # fmt: skip
+    for name, mean, *_ in rows[len(LAWS) :]:
+        print(f"{name}: {1e3 * mean:.3f} ms per decision, {ref / mean:.0f} x faster than "
+              "preview_mpc, its teacher (targets: under 0.1 ms, at least 50 x)")  # fmt: skip
 
     numba.set_num_threads(threads)
     env = RoadRideVectorEnv(args.roads, **CONDITION, **default_env_options("preview_mpc"))
@@ -101,30 +109,11 @@ def main() -> None:
           f"conditions: about {3 * wall * 20 / args.roads / 60:.1f} min (target < 10 min)")  # fmt: skip
 
 
-class OnnxPolicy:
-    """A policy exported by ``roadenv export``, run by onnxruntime on one thread, with the
-    frame stack kept in numpy: what an ECU would run."""
-
-    def __init__(self, path: str, sb3_policy) -> None:
-        import onnxruntime as ort
-
-        opts = ort.SessionOptions()
-        opts.intra_op_num_threads = 1
-        opts.inter_op_num_threads = 1
-        self.session = ort.InferenceSession(path, opts, providers=["CPUExecutionProvider"])
-        self.policy = sb3_policy
-
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        x, state = self.policy.stack(self.policy.normalize(obs), state, episode_start)
-        (action,) = self.session.run(None, {"observation": x})
-        return action, state
-
-
 def onnx_latency(path: str, env: RoadRideVectorEnv):
     """:func:`latency` of the run exported to ONNX, or None if it does not export."""
     import tempfile
 
-    from agents import load_policy
+    from agents.onnx_policy import OnnxPolicy
     from roadenv.training.export import export_onnx
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -132,7 +121,7 @@ def onnx_latency(path: str, env: RoadRideVectorEnv):
             out = export_onnx(path, f"{tmp}/policy.onnx")
         except (ValueError, ImportError):
             return None
-        policy = OnnxPolicy(str(out), load_policy(path))
+        policy = OnnxPolicy(out).bind(env)
         latency(policy, env)
         return latency(policy, env)
 

@@ -104,7 +104,28 @@ def export_onnx(run: str | Path, out: str | Path) -> Path:
             opset_version=17,
             dynamo=False,
         )
+        _write_metadata(tmp, policy)
     return target
+
+
+def _write_metadata(path: Path, policy: Any) -> None:
+    """The layout and the frame stack in the graph's metadata, for
+    :class:`agents.onnx_policy.OnnxPolicy` to bind and stack without the run."""
+    import json
+
+    import onnx
+
+    from agents.onnx_policy import META_ENV_OPTIONS, META_FRAME_STACK, META_OBSERVATION_NAMES
+
+    model = onnx.load(str(path))
+    for key, value in (
+        (META_OBSERVATION_NAMES, json.dumps(list(policy.observation_names))),
+        (META_ENV_OPTIONS, json.dumps(policy.env_options)),
+        (META_FRAME_STACK, str(policy.frame_stack)),
+    ):
+        entry = model.metadata_props.add()
+        entry.key, entry.value = key, value
+    onnx.save(model, str(path))
 
 
 def _episodes(paths: list[Path], n_steps: int) -> list[Any]:

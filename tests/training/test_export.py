@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agents.onnx_policy import OnnxPolicy
 from roadenv.cli.main import main
 from roadenv.training.imitation import ImitationPreset, run_imitation
 
@@ -45,15 +46,43 @@ def test_onnxruntime_gives_the_policys_actions(run_dir: Path, tmp_path: Path, ca
     policy = load_policy(run_dir)
     session = ort.InferenceSession(str(out), providers=["CPUExecutionProvider"])
     env = RoadRideVectorEnv(2, episode_seconds=0.5, **SMALL.env)
+    # The graph alone (the frame stack done here), and agents.OnnxPolicy, which reads
+    # the layout and the stack's depth from the graph's metadata and keeps the stack.
+    runtime = OnnxPolicy(out).bind(env)
+    assert runtime.frame_stack == policy.frame_stack
+    assert runtime.observation_names == list(policy.observation_names)
+    assert runtime.env_options == policy.env_options
     obs, _ = env.reset(seed=3)
-    state, stack = None, None
+    state, stack, runtime_state = None, None, None
     for k in range(50):
         start = np.full(2, k == 0)
         action, state = policy.predict(obs, state, start)
         x, stack = policy.stack(policy.normalize(obs), stack, start)
         (onnx_action,) = session.run(None, {"observation": x})
         np.testing.assert_allclose(onnx_action, action, atol=1e-5)
+        runtime_action, runtime_state = runtime.predict(obs, runtime_state, start)
+        np.testing.assert_allclose(runtime_action, action, atol=1e-5)
+        single, _ = runtime.predict(obs[0], None if k == 0 else runtime_state[:1], start[:1])
+        assert single.shape == (4,)
         obs, *_ = env.step(action)
+    with pytest.raises(ValueError, match="channel"):
+        runtime.bind(RoadRideVectorEnv(1))
+
+
+def test_a_graph_without_the_layout_is_refused(tmp_path: Path) -> None:
+    import onnx
+    from onnx import TensorProto, helper
+
+    graph = helper.make_graph(
+        [helper.make_node("Identity", ["observation"], ["action"])],
+        "bare",
+        [helper.make_tensor_value_info("observation", TensorProto.FLOAT, [1, 4])],
+        [helper.make_tensor_value_info("action", TensorProto.FLOAT, [1, 4])],
+    )
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
+    onnx.save(model, str(tmp_path / "bare.onnx"))
+    with pytest.raises(ValueError, match="roadenv export"):
+        OnnxPolicy(tmp_path / "bare.onnx")
 
 
 def test_export_refuses_a_residual_policy_and_a_bad_name(tmp_path: Path, capsys) -> None:
