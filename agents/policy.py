@@ -273,17 +273,20 @@ class SB3Policy:
         return np.clip(self._forward(obs, deterministic), -1.0, 1.0), state
 
     def _forward(self, obs: np.ndarray, deterministic: bool) -> np.ndarray:
-        """The network's actions on a (batch of) model input(s): what ``model.predict``
-        returns for PPO, SAC, TQC and CrossQ on this Box action space (``[-1, 1]^4``,
-        where SB3's rescaling is the identity), without its per-call checks and
-        conversions (most of a batch of one's time). Memoryless, as every policy here."""
+        """The network's actions on a (batch of) model input(s), bit for bit what
+        ``model.predict`` returns for PPO, SAC, TQC and CrossQ on this Box action space,
+        without its per-call checks and conversions (most of a batch of one's time).
+        Memoryless, as every policy here."""
         import torch
 
         single = obs.ndim == 1
         x = torch.as_tensor(obs[None, :] if single else obs, device=self.model.policy.device)
         with torch.no_grad():
             actions = self.model.policy._predict(x, deterministic=deterministic)
-        out = actions.cpu().numpy().astype(np.float32, copy=False)
+        out = actions.cpu().numpy()
+        if self.model.policy.squash_output:  # SAC's family: the rescaling predict applies
+            out = self.model.policy.unscale_action(out)
+        out = out.astype(np.float32, copy=False)
         return out[0] if single else out
 
     def stack(

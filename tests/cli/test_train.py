@@ -77,7 +77,7 @@ def test_train_py_smoke_run_writes_a_complete_run_directory(
     assert "| passive |" in proc.stdout and f"| {run.name} |" in proc.stdout
 
 
-@pytest.mark.integration
+@pytest.mark.slow  # two minutes; tests/training/test_run.py resumes from checkpoints in CI
 def test_sigint_checkpoints_and_resume_continues_the_step_count(tmp_path: Path) -> None:
     run = tmp_path / "run"
     budget = 100_000
@@ -126,7 +126,7 @@ def test_sigint_checkpoints_and_resume_continues_the_step_count(tmp_path: Path) 
     assert steps == sorted(steps) and steps[-1] <= done
 
 
-@pytest.mark.integration
+@pytest.mark.slow  # trains twice; the budget rules are checked in CI by test_run.py
 def test_resume_with_a_new_budget_trains_the_run_longer(tmp_path: Path) -> None:
 
     run = tmp_path / "run"

@@ -29,7 +29,7 @@ def _ci_command(label: str) -> str:
             "set-up",
             'python3 -m venv .venv && . .venv/bin/activate && pip install -c constraints.txt -e ".[dev]"',
         ),
-        ("test", 'python -m pytest -m "not slow" -q --durations=20'),
+        ("test", 'python -m pytest -m "not slow" -q -n auto --dist loadfile --durations=20'),
     ],
 )
 def test_the_two_commands_are_ci_s(label: str, expected: str) -> None:

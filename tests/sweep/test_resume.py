@@ -17,7 +17,7 @@ import pytest
 from roadenv.cli.main import main
 from tests.sweep.conftest import write_spec
 
-pytestmark = pytest.mark.integration
+pytestmark = pytest.mark.slow  # kills a Ray sweep and resumes it: over two minutes
 
 pytest.importorskip("ray")
 ROOT = Path(__file__).resolve().parents[2]

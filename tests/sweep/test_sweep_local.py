@@ -82,6 +82,7 @@ def test_grid_of_two_configurations_and_two_seeds(tmp_path: Path) -> None:
     assert "started c001-s1" in text
 
 
+@pytest.mark.slow  # a Ray sweep end to end: test_grid_of_two_... covers it in CI
 def test_failing_trial_is_an_error_row_and_the_sweep_goes_on(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -104,6 +105,7 @@ def test_failing_trial_is_an_error_row_and_the_sweep_goes_on(
     assert "c001-s0 error on node" in err and "1 failed" in err
 
 
+@pytest.mark.slow  # a Ray sweep end to end: test_grid_of_two_... covers it in CI
 def test_asha_stops_the_worse_trial(tmp_path: Path) -> None:
     """Trials run one at a time; at the first rung (1,024 steps) the second trial's
     validation reward (tyre weight 5, on its own reward) is far below the first's."""
@@ -125,6 +127,7 @@ def test_asha_stops_the_worse_trial(tmp_path: Path) -> None:
     assert (run / "checkpoints" / "latest.json").is_file() and not (run / "model.zip").exists()
 
 
+@pytest.mark.slow  # a Ray sweep end to end: test_grid_of_two_... covers it in CI
 def test_optuna_runs_each_configuration_once_per_seed(tmp_path: Path) -> None:
     spec = write_spec(
         tmp_path / "optuna.toml",

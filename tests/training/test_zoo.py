@@ -213,7 +213,7 @@ def test_zoo_run_refusals(zoo_runs: dict[str, Path], tmp_path: Path) -> None:
         check_policy_path(run)
 
 
-@pytest.mark.integration
+@pytest.mark.slow  # rl-zoo3 tunes with optuna: minutes
 def test_optuna_tuning_runs(tmp_path: Path) -> None:
     # Two random trials of 512 steps, one evaluation episode of 1 s each (the command-line
     # env kwargs replace the file's, as in rl-zoo3).
