@@ -64,6 +64,7 @@ class OnnxPolicy:
         self.frame_stack = int(meta[META_FRAME_STACK])
         self.name = name or path.stem
         self.path = path
+        self._bound: tuple[np.ndarray, np.ndarray, Any] | None = None
 
     def bind(self, env: LayoutSource) -> OnnxPolicy:
         """This policy, after checking that ``env`` has its layout (ValueError if not)."""
@@ -82,16 +83,46 @@ class OnnxPolicy:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """The commands for one observation or a batch; ``state`` is the frame stack."""
+        """The commands for one observation or a batch; ``state`` is the frame stack.
+
+        The stack lives in a buffer that onnxruntime reads in place (bound once per batch
+        size), and the returned state is that buffer: pass back the state the last call
+        returned, as SB3's loops do (any other state, or None, is copied in), and copy it
+        to keep it, since the next call overwrites it.
+        """
         obs = np.asarray(observation, dtype=np.float32)
         if obs.ndim not in (1, 2) or obs.shape[-1] != len(self.observation_names):
             raise ValueError(
                 f"policy {self.name!r}: reads an observation of {len(self.observation_names)} "
                 f"channels; got shape {obs.shape}"
             )
-        x, stack = stack_frames(obs, state, episode_start, self.frame_stack)
-        (action,) = self.session.run(None, {"observation": x[None, :] if obs.ndim == 1 else x})
-        return (action[0] if obs.ndim == 1 else action), stack
+        batch = obs[None, :] if obs.ndim == 1 else obs
+        x, y, binding = self._binding(batch.shape[0])
+        d = batch.shape[1]
+        if state is x:  # the last call's stack: roll it in place
+            x[:, : x.shape[1] - d] = x[:, d:]
+            if episode_start is not None:
+                restart = np.asarray(episode_start, dtype=bool).reshape(batch.shape[0])
+                if restart.any():
+                    x[restart] = 0.0
+            x[:, x.shape[1] - d :] = batch
+        else:
+            x[...] = stack_frames(batch, state, episode_start, self.frame_stack)[0]
+        self.session.run_with_iobinding(binding)
+        return (y[0].copy() if obs.ndim == 1 else y.copy()), x
+
+    def _binding(self, n: int) -> tuple[np.ndarray, np.ndarray, Any]:
+        """The input and output buffers of a batch of ``n`` and their binding."""
+        if self._bound is None or self._bound[0].shape[0] != n:
+            import onnxruntime as ort
+
+            x = np.zeros((n, len(self.observation_names) * self.frame_stack), np.float32)
+            y = np.zeros((n, 4), np.float32)
+            binding = self.session.io_binding()
+            binding.bind_cpu_input("observation", x)
+            binding.bind_ortvalue_output("action", ort.OrtValue.ortvalue_from_numpy(y))
+            self._bound = (x, y, binding)
+        return self._bound
 
     def __repr__(self) -> str:
         return f"OnnxPolicy({self.name!r}, path={str(self.path)!r})"

@@ -49,6 +49,7 @@ def test_onnxruntime_gives_the_policys_actions(run_dir: Path, tmp_path: Path, ca
     # The graph alone (the frame stack done here), and agents.OnnxPolicy, which reads
     # the layout and the stack's depth from the graph's metadata and keeps the stack.
     runtime = OnnxPolicy(out).bind(env)
+    other = OnnxPolicy(out)
     assert runtime.frame_stack == policy.frame_stack
     assert runtime.observation_names == list(policy.observation_names)
     assert runtime.env_options == policy.env_options
@@ -60,10 +61,14 @@ def test_onnxruntime_gives_the_policys_actions(run_dir: Path, tmp_path: Path, ca
         x, stack = policy.stack(policy.normalize(obs), stack, start)
         (onnx_action,) = session.run(None, {"observation": x})
         np.testing.assert_allclose(onnx_action, action, atol=1e-5)
+        # One env alone, on another runtime, from the batch's stack before this step
+        # (copied in: a state the runtime did not return).
+        before = None if runtime_state is None else runtime_state[:1].copy()
+        single, _ = other.predict(obs[0], before, start[:1])
+        np.testing.assert_allclose(single, action[0], atol=1e-5)
+        # The batch, its stack rolled in place from the state the last call returned.
         runtime_action, runtime_state = runtime.predict(obs, runtime_state, start)
         np.testing.assert_allclose(runtime_action, action, atol=1e-5)
-        single, _ = runtime.predict(obs[0], None if k == 0 else runtime_state[:1], start[:1])
-        assert single.shape == (4,)
         obs, *_ = env.step(action)
     with pytest.raises(ValueError, match="channel"):
         runtime.bind(RoadRideVectorEnv(1))
