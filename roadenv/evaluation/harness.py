@@ -46,7 +46,7 @@ from roadenv.envs.config import RideConfig, make_config
 from roadenv.envs.core import measured_road
 from roadenv.envs.observation import LAYOUT_OPTIONS, observation_names
 from roadenv.evaluation.aggregate import SeedAggregate, aggregate_seeds
-from roadenv.evaluation.oracle import Oracle, ReplayPolicy, SavedOracle
+from roadenv.evaluation.oracle import Oracle, ReplayPolicy
 from roadenv.evaluation.results import REFERENCE, ConditionResult, EvaluationResult, is_road_file
 from roadenv.evaluation.rollout import METRICS, Rollout, body_acc_psd, env_for, rollout
 from roadenv.evaluation.seeds import check_evaluation_seeds
@@ -478,8 +478,7 @@ class _OracleDriver:
         cfg = _agent_config(base, self.name, self.oracle, road_class, speed_kmh)
         try:
             self.oracle.check(cfg)
-            if isinstance(self.oracle, SavedOracle):
-                self.oracle.check_roads(dict(base), road_class, speed_kmh, seeds)
+            self.oracle.check_roads(dict(base), road_class, speed_kmh, seeds)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"agent {self.name!r}: {exc}") from exc
 

@@ -281,6 +281,12 @@ class Oracle:
         """Refuse (ValueError) a warm start that cannot drive the episode ``config``."""
         warm_start_agent(self.warm_start, config)
 
+    def check_roads(
+        self, env_options: dict[str, Any], road_class: str, speed_kmh: float, seeds: Iterable[int]
+    ) -> None:
+        """Refuse (ValueError) roads it cannot give commands for: none, for an oracle that
+        solves every road it is given (:class:`SavedOracle` holds only some)."""
+
     def solve(
         self,
         config: RideConfig,
@@ -407,8 +413,6 @@ class SavedOracle(Oracle):
             )
         self.directory = root
         self.saved_env_options: dict[str, Any] = dict(doc.get("env_options") or {})
-        self.warm_start = f"saved in {root}"
-        self.maxiter = 0
 
     def gains(self) -> dict[str, Any]:
         return {"saved": str(self.directory)}
