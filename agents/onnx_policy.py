@@ -20,8 +20,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.base import LayoutSource, resolve_layout
-from agents.policy import stack_frames
+from agents.base import LayoutSource
+from agents.policy import check_same_layout, stack_frames
 
 #: Keys of the graph's metadata (``metadata_props``) written at export.
 META_OBSERVATION_NAMES = "roadenv.observation_names"
@@ -68,12 +68,7 @@ class OnnxPolicy:
 
     def bind(self, env: LayoutSource) -> OnnxPolicy:
         """This policy, after checking that ``env`` has its layout (ValueError if not)."""
-        names, _ = resolve_layout(env)
-        if list(names) != self.observation_names:
-            raise ValueError(
-                f"policy {self.name!r} reads a {len(self.observation_names)}-channel "
-                f"observation (env options {self.env_options}); the env has {len(names)}"
-            )
+        check_same_layout(self.name, self.observation_names, self.env_options, env)
         return self
 
     def predict(
@@ -98,16 +93,7 @@ class OnnxPolicy:
             )
         batch = obs[None, :] if obs.ndim == 1 else obs
         x, y, binding = self._binding(batch.shape[0])
-        d = batch.shape[1]
-        if state is x:  # the last call's stack: roll it in place
-            x[:, : x.shape[1] - d] = x[:, d:]
-            if episode_start is not None:
-                restart = np.asarray(episode_start, dtype=bool).reshape(batch.shape[0])
-                if restart.any():
-                    x[restart] = 0.0
-            x[:, x.shape[1] - d :] = batch
-        else:
-            x[...] = stack_frames(batch, state, episode_start, self.frame_stack)[0]
+        stack_frames(batch, state, episode_start, self.frame_stack, out=x)
         self.session.run_with_iobinding(binding)
         return (y[0].copy() if obs.ndim == 1 else y.copy()), x
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import pickle
 import zipfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -161,18 +162,7 @@ class SB3Policy:
         Raises:
             ValueError: the layouts differ (naming the first channels that differ).
         """
-        names, _ = resolve_layout(env)
-        if names != self.observation_names:
-            diff = [
-                f"{i}: {a!r} vs {b!r}"
-                for i, (a, b) in enumerate(zip(self.observation_names, names, strict=False))
-                if a != b
-            ][:3]
-            raise ValueError(
-                f"policy {self.name!r} was trained on a {len(self.observation_names)}-channel "
-                f"observation (env options {self.env_options}); the env has "
-                f"{len(names)} channels" + (f", differing at {'; '.join(diff)}" if diff else "")
-            )
+        check_same_layout(self.name, self.observation_names, self.env_options, env)
         return self
 
     def normalize(self, observation: np.ndarray) -> np.ndarray:
@@ -299,24 +289,48 @@ class SB3Policy:
         return f"SB3Policy({self.name!r}, path={str(self.path)!r})"
 
 
+def check_same_layout(
+    name: str, trained: Sequence[str], env_options: dict[str, Any], env: LayoutSource
+) -> None:
+    """Refuse (ValueError) an ``env`` whose observation is not the ``trained`` layout of
+    policy ``name``, naming the first channels that differ."""
+    names, _ = resolve_layout(env)
+    if tuple(names) != tuple(trained):
+        diff = [
+            f"{i}: {a!r} vs {b!r}"
+            for i, (a, b) in enumerate(zip(trained, names, strict=False))
+            if a != b
+        ][:3]
+        raise ValueError(
+            f"policy {name!r} was trained on a {len(trained)}-channel observation (env "
+            f"options {env_options}); the env has {len(names)} channels"
+            + (f", differing at {'; '.join(diff)}" if diff else "")
+        )
+
+
 def stack_frames(
-    obs: np.ndarray, stacked: np.ndarray | None, episode_start: np.ndarray | None, depth: int
+    obs: np.ndarray,
+    stacked: np.ndarray | None,
+    episode_start: np.ndarray | None,
+    depth: int,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The frame stack of ``depth`` observations after ``obs``: (model input, new stack).
 
     SB3's ``VecFrameStack`` rule: the stack rolls by one frame and the newest goes last;
     an env whose episode starts (or with no stack yet) restarts from zeros. ``obs`` is
-    one observation (d,) or a batch (n, d); the stack is (n, d * depth) float32.
+    one observation (d,) or a batch (n, d); the stack is (n, d * depth) float32,
+    written into ``out`` if given (which may be ``stacked`` itself: rolled in place).
     """
     single = obs.ndim == 1
     batch = obs[None, :] if single else obs
     n, d = batch.shape
     width = d * depth
+    new = np.empty((n, width), dtype=np.float32) if out is None else out
     if stacked is None or np.shape(stacked) != (n, width):
-        new = np.zeros((n, width), dtype=np.float32)
+        new[...] = 0.0
     else:
-        new = np.empty((n, width), dtype=np.float32)
-        new[:, : width - d] = stacked[:, d:]
+        new[:, : width - d] = stacked[:, d:]  # numpy copies overlapping slices safely
         if episode_start is not None:
             restart = np.asarray(episode_start, dtype=bool).reshape(n)
             if restart.any():
