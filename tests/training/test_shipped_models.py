@@ -11,7 +11,6 @@ meet the claim fails the claim.
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from agents import load_policy, make_agent
 from roadenv.envs.config import make_config
 from roadenv.evaluation import evaluate
 from roadenv.training.presets import REALISTIC_ENV
+from tests.training.committed import METRICS, committed_episodes
 
 #: These load SB3 models and drive a few roads each: the integration tier.
 pytestmark = pytest.mark.integration
@@ -31,19 +31,6 @@ MODELS = ROOT / "models"
 RESULTS = ROOT / "results"
 #: Roads driven again per condition (the first of the committed evaluation's 50).
 ROADS = 2
-METRICS = ("mean_reward", "body_acc_weighted_rms", "tire_force_rms", "bump_contacts")
-
-
-def committed_episodes(results: Path, agent: str, cls: str, speed: float) -> dict:
-    """metric -> the committed per-road values of ``agent`` at (cls, speed), by episode."""
-    with open(results / "episodes.csv", newline="", encoding="utf-8") as f:
-        rows = [
-            r
-            for r in csv.DictReader(f)
-            if r["agent"] == agent and r["road_class"] == cls and float(r["speed_kmh"]) == speed
-        ]
-    rows.sort(key=lambda r: int(r["episode"]))
-    return {m: np.array([float(r[m]) for r in rows]) for m in METRICS}
 
 
 def committed_stats(results: Path, cls: str, speed: float) -> dict:

@@ -3,7 +3,6 @@ shipped model, and pays on a few test roads what its committed evaluation says."
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -11,19 +10,13 @@ import pytest
 
 from agents import load_policy
 from roadenv.evaluation import evaluate
+from tests.training.committed import committed_episodes
 
 #: These runs label, train or drive many roads: the integration tier.
 pytestmark = pytest.mark.integration
 
 STUDENT = Path(__file__).resolve().parents[2] / "models" / "mpc-student"
 ROADS = 4
-
-
-def _committed(metric: str) -> np.ndarray:
-    with open(STUDENT / "eval" / "episodes.csv", newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["agent"] == "student"]
-    rows.sort(key=lambda r: int(r["episode"]))
-    return np.array([float(r[metric]) for r in rows[:ROADS]])
 
 
 def test_the_student_drives_the_test_roads_as_committed() -> None:
@@ -34,8 +27,10 @@ def test_the_student_drives_the_test_roads_as_committed() -> None:
     assert policy.frame_stack == 3 and policy.residual is None
     res = evaluate({"student": policy}, episodes=ROADS, seed=0, progress=False, psd=False)
     per = res.conditions[0].per_episode["student"]
-    for metric in ("mean_reward", "body_acc_weighted_rms", "tire_load_rel_rms"):
-        np.testing.assert_allclose(per[metric], _committed(metric), rtol=1e-6)
+    metrics = ("mean_reward", "body_acc_weighted_rms", "tire_load_rel_rms")
+    saved = committed_episodes(STUDENT / "eval", "student", metrics=metrics)
+    for metric in metrics:
+        np.testing.assert_allclose(per[metric], saved[metric][:ROADS], rtol=1e-6)
 
 
 SEEDS = STUDENT.parent / "mpc-student-seeds"
@@ -45,24 +40,19 @@ SEED_RESULTS = STUDENT.parents[1] / "results" / "mpc-student-seeds"
 def test_every_seed_drives_the_test_roads_as_its_seed_group_evaluation_says() -> None:
     """Each run of models/mpc-student-seeds pays, on its first roads, what
     results/mpc-student-seeds/episodes.csv says (so the claims below are this code's)."""
-    with open(SEED_RESULTS / "episodes.csv", newline="") as f:
-        rows = [r for r in csv.DictReader(f) if r["agent"] == "mpc-student"]
     runs = sorted(p.name for p in SEEDS.glob("seed*"))
     assert runs == ["seed0", "seed1", "seed2"]
+    saved = {
+        run: committed_episodes(SEED_RESULTS, "mpc-student", run=run)["mean_reward"] for run in runs
+    }
     pool = {run: load_policy(SEEDS / run, name=run) for run in runs}
     res = evaluate(pool, episodes=2, seed=0, progress=False, psd=False)
     for run in runs:
-        saved = sorted((r for r in rows if r["run"] == run), key=lambda r: int(r["episode"]))
         np.testing.assert_allclose(
-            res.conditions[0].per_episode[run]["mean_reward"],
-            [float(r["mean_reward"]) for r in saved[:2]],
-            rtol=1e-6,
+            res.conditions[0].per_episode[run]["mean_reward"], saved[run][:2], rtol=1e-6
         )
     # models/mpc-student is the median seed.
-    rewards = {
-        run: np.mean([float(r["mean_reward"]) for r in rows if r["run"] == run]) for run in runs
-    }
-    median = sorted(runs, key=rewards.get)[1]
+    median = sorted(runs, key=lambda run: float(np.mean(saved[run])))[1]
     assert (SEEDS / median / "model.zip").read_bytes() == (STUDENT / "model.zip").read_bytes()
 
 
