@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 
 from roadenv._io import atomic_path
+from roadenv.training.presets import REALISTIC_ENV
 
 #: Road seeds of the training roads: round r, episode i of a run seeded s drives road
 #: ``TRAIN_SEED + 100_000 s + 1_000 r + i`` (far from the test and tuning seeds).
@@ -81,22 +82,12 @@ class ImitationPreset:
     name: str
     teacher: str = "preview_mpc"
     teacher_gains: dict[str, Any] = field(default_factory=dict)
+    # The shipped preview (10 points over 3 m, rear preview): the teacher on the true
+    # state, the student on the sensors (the realistic layout of models/ppo).
     teacher_env: dict[str, Any] = field(
-        default_factory=lambda: {
-            "obs_mode": "full",
-            "preview_points": 10,
-            "preview_distance": 3.0,
-            "preview_rear": True,
-        }
+        default_factory=lambda: {**REALISTIC_ENV, "obs_mode": "full"}
     )
-    env: dict[str, Any] = field(
-        default_factory=lambda: {
-            "obs_mode": "sensors",
-            "preview_points": 10,
-            "preview_distance": 3.0,
-            "preview_rear": True,
-        }
-    )
+    env: dict[str, Any] = field(default_factory=lambda: dict(REALISTIC_ENV))
     train_env: dict[str, Any] = field(
         default_factory=lambda: {"road_class": "C", "speed_kmh": 70.0}
     )
@@ -161,13 +152,7 @@ IMITATION_PRESETS: dict[str, ImitationPreset] = {
         ImitationPreset(name="mpc-student"),
         ImitationPreset(
             name="mpc-student-general",
-            env={
-                "obs_mode": "sensors",
-                "preview_points": 10,
-                "preview_distance": 3.0,
-                "preview_rear": True,
-                "observe_speed": True,
-            },
+            env={**REALISTIC_ENV, "observe_speed": True},
             train_env={
                 "road_class": ("B", "C", "D"),
                 "speed_kmh": (40.0, 110.0),
