@@ -19,3 +19,24 @@ def measured_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
     rows = np.column_stack([road.x, road.left, road.right])
     np.savetxt(path, rows, delimiter=",", header="x,z_left,z_right", comments="", fmt="%.12g")
     return path
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Before pytest-xdist starts its workers, compile the numba kernels once, in parallel.
+
+    On a cold cache (a fresh clone, as in CI) every worker would otherwise compile the
+    same kernels, each on one core while the others do the same. ``roadenv compile``
+    spreads them over the workers' cores once; the workers then load them from numba's
+    on-disk cache. A warm cache costs a check of a few dispatchers.
+    """
+    workers = getattr(config.option, "numprocesses", None)
+    if hasattr(config, "workerinput") or not workers or not isinstance(workers, int):
+        return  # an xdist worker (the controller compiled), or no xdist at all
+    from roadenv.cli.compile import compile_kernels
+
+    capture = config.pluginmanager.getplugin("capturemanager")
+    if capture is None:
+        compile_kernels(workers)
+        return
+    with capture.global_and_fixture_disabled():
+        compile_kernels(workers)

@@ -27,6 +27,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "roadenv.cli.tune",
     "roadenv.cli.sweep",
     "roadenv.cli.export",
+    "roadenv.cli.compile",
 )
 
 

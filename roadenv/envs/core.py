@@ -282,7 +282,10 @@ def reward_gradient(aw, roll, tyre_force, deflection, p, opts, k, g):  # type: i
         )
 
 
-@nb.njit(cache=True, inline="always")
+# Not inlined into the loops below: the serial and the threaded loop call one compiled
+# block, which saves about a third of their compile time (the threaded loop's parfor
+# passes no longer see the whole step) at no measurable cost (one call per BLOCK envs).
+@nb.njit(cache=True)
 def _step_block(
     blk,
     state,

@@ -1,0 +1,191 @@
+"""``roadenv compile``: fill numba's on-disk cache with every physics kernel, in parallel.
+
+The kernels compile on first use, one after another, in the process that needs them:
+about a minute for a single env, two more for a large vector env and the MPC. Several
+processes starting at once on a cold cache (pytest-xdist workers, a ``SubprocVecEnv``,
+Ray workers) each compile the same kernels. This command compiles them once, spread
+over ``--jobs`` processes, so that every later process loads them from the cache: run
+it in a container build, or before a parallel test run (``tests/conftest.py`` does).
+
+Each :class:`KernelGroup` drives the public entry points (``RoadRideEnv``,
+``RoadRideVectorEnv``, ``preview_mpc``, ``EpisodeGradient``, ``simulate``) on a tiny
+problem, so that numba compiles the very signatures later runs use. A group whose
+kernels are all in the cache already is skipped (:func:`roadenv._numba.cache_is_warm`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+
+def _single_env() -> None:
+    """One env (the serial step kernel, reset and observation), Wk filter, simulate."""
+    from roadenv.comfort import StreamingWeighting
+    from roadenv.envs.ride_env import RoadRideEnv
+    from roadenv.vehicle.simulate import simulate, sine_profile
+
+    env = RoadRideEnv(episode_seconds=0.1)
+    env.reset(seed=0)
+    env.step(np.zeros(4, dtype=np.float32))
+    StreamingWeighting("k", 100.0, 2).step(np.zeros(2))
+    simulate(sine_profile(1.0, (1.0, 1.0, 1.0, 1.0), duration=0.1), 1500.0)
+
+
+def _vector_env() -> None:
+    """A vector env large enough for the threaded step kernel."""
+    from roadenv.envs.vector import RoadRideVectorEnv
+    from roadenv.vehicle import core as vc
+
+    n = vc.PARALLEL_MIN_BATCH
+    venv = RoadRideVectorEnv(n, episode_seconds=0.1)
+    venv.reset(seed=0)
+    venv.step(np.zeros((n, 4), dtype=np.float32))
+
+
+def _mpc() -> None:
+    """The preview MPC on one env and on a batch (serial and threaded), and the adjoint."""
+    from agents import make_agent
+    from roadenv.envs.adjoint import EpisodeGradient
+    from roadenv.envs.config import make_config
+    from roadenv.envs.ride_env import RoadRideEnv
+    from roadenv.envs.vector import RoadRideVectorEnv
+
+    options: dict[str, Any] = dict(
+        episode_seconds=0.1, obs_mode="full", preview_points=10, preview_distance=3.0
+    )
+    env = RoadRideEnv(**options)
+    obs, _ = env.reset(seed=0)
+    make_agent("preview_mpc", env).predict(obs)
+    venv = RoadRideVectorEnv(2, **options)
+    obs, _ = venv.reset(seed=0)
+    make_agent("preview_mpc", venv).predict(obs)
+    grad = EpisodeGradient(make_config(episode_seconds=0.1), 0)
+    grad.reward_and_gradient(np.zeros((grad.n_steps, 4)))
+
+
+def _kernels_single() -> list[Any]:
+    from roadenv.comfort import streaming
+    from roadenv.envs import core as ec
+    from roadenv.vehicle import core as vc
+
+    return [
+        ec._step_serial,
+        ec._reset_observe,
+        streaming.sos_filter_batch,
+        vc.simulate_series,
+    ]
+
+
+def _kernels_vector() -> list[Any]:
+    from roadenv.envs import core as ec
+
+    return [ec._step_parallel, ec._reset_observe]
+
+
+def _kernels_mpc() -> list[Any]:
+    from agents import mpc
+    from roadenv.envs import adjoint
+
+    return [mpc._solve_serial, mpc._solve_parallel, adjoint.record_forward, adjoint.reverse_sweep]
+
+
+@dataclass(frozen=True)
+class KernelGroup:
+    """Kernels compiled together in one process: ``run`` calls them, ``kernels`` lists
+    the dispatchers whose cache entries show whether the group is compiled already."""
+
+    name: str
+    run: Callable[[], None]
+    kernels: Callable[[], list[Any]]
+
+    def is_cached(self) -> bool:
+        from roadenv._numba import cache_is_warm
+
+        return all(cache_is_warm(d) for d in self.kernels())
+
+
+#: Longest first (about 100 s, 100 s and 50 s of one core here): the pool starts them in
+#: this order.
+GROUPS: tuple[KernelGroup, ...] = (
+    KernelGroup("mpc", _mpc, _kernels_mpc),
+    KernelGroup("vector-env", _vector_env, _kernels_vector),
+    KernelGroup("single-env", _single_env, _kernels_single),
+)
+
+
+def _run_group(index: int) -> float:
+    from roadenv import _numba
+
+    _numba._announced = True  # the parent says what compiles
+    start = time.perf_counter()
+    GROUPS[index].run()
+    return time.perf_counter() - start
+
+
+def compile_kernels(jobs: int | None = None, *, quiet: bool = False) -> list[str]:
+    """Compile every :data:`GROUPS` kernel not yet in numba's on-disk cache.
+
+    Args:
+        jobs: processes to spread the groups over (default: the cores, at most the
+            groups to compile), >= 1.
+        quiet: say nothing (otherwise a line on stderr per group compiled).
+
+    Returns:
+        The names of the groups compiled (empty when the cache was warm).
+    """
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1):
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
+    todo = [i for i, group in enumerate(GROUPS) if not group.is_cached()]
+    if not todo:
+        return []
+    n_jobs = min(jobs or os.cpu_count() or 1, len(todo))
+
+    def say(text: str) -> None:
+        if not quiet:
+            print(f"roadenv compile: {text}", file=sys.stderr, flush=True)
+
+    names = ", ".join(GROUPS[i].name for i in todo)
+    say(f"compiling {names} in {n_jobs} process{'es' if n_jobs > 1 else ''}")
+    start = time.perf_counter()
+    # Spawned, not forked: a fresh interpreter per worker, no inherited thread pools.
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(n_jobs, mp_context=context) as pool:
+        futures = {pool.submit(_run_group, i): i for i in todo}
+        for done, future in enumerate(as_completed(futures), 1):
+            seconds = future.result()
+            say(f"{GROUPS[futures[future]].name} in {seconds:.0f} s ({done}/{len(todo)})")
+    say(f"done in {time.perf_counter() - start:.0f} s")
+    return [GROUPS[i].name for i in todo]
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``compile`` subcommand."""
+    p = subparsers.add_parser(
+        "compile",
+        help="compile the physics kernels into numba's on-disk cache, in parallel",
+        description=(
+            "Compile every numba kernel (single and vector env, preview MPC, adjoint, "
+            "simulation) into numba's on-disk cache, spread over several processes. "
+            "Kernels otherwise compile on first use in each process that needs them; run "
+            "this once in a container build or before starting many processes at once."
+        ),
+    )
+    p.add_argument("--jobs", type=int, default=None, help="processes to use (default: the cores)")
+    p.set_defaults(func=run_compile)
+
+
+def run_compile(args: argparse.Namespace) -> int:
+    compiled = compile_kernels(args.jobs)
+    if not compiled:
+        print("roadenv compile: every kernel is in the cache already", file=sys.stderr)
+    return 0

@@ -1,0 +1,76 @@
+"""``roadenv compile``: the kernels compiled once serve every later process from the cache."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from roadenv.cli.compile import GROUPS, compile_kernels
+from roadenv.cli.main import main
+
+# Runs every group's entry points and counts, over every numba dispatcher of the
+# project's modules, the signatures compiled (cache misses) and loaded (hits).
+PROBE = """
+import json, sys
+import numba
+from roadenv.cli import compile as c
+for group in c.GROUPS:
+    group.run()
+hits = misses = 0
+for name, module in list(sys.modules.items()):
+    if not name.startswith(("roadenv", "agents")):
+        continue
+    for obj in list(vars(module).values()):
+        if isinstance(obj, numba.core.registry.CPUDispatcher):
+            hits += sum(obj.stats.cache_hits.values())
+            misses += sum(obj.stats.cache_misses.values())
+print(json.dumps({"hits": hits, "misses": misses}))
+"""
+
+
+def _env(cache: Path) -> dict[str, str]:
+    return {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+
+
+@pytest.mark.parametrize("jobs", [0, -1, 1.5, True])
+def test_jobs_must_be_a_positive_integer(jobs: object) -> None:
+    with pytest.raises(ValueError, match="jobs must be an integer >= 1"):
+        compile_kernels(jobs)  # type: ignore[arg-type]
+
+
+def test_the_cli_refuses_zero_jobs_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["compile", "--jobs", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == "roadenv compile: error: jobs must be an integer >= 1, got 0"
+
+
+def test_every_group_names_its_kernels() -> None:
+    names = [g.name for g in GROUPS]
+    assert names == ["mpc", "vector-env", "single-env"]
+    for group in GROUPS:
+        kernels = group.kernels()
+        assert kernels and all(hasattr(k, "stats") for k in kernels), group.name
+
+
+@pytest.mark.slow
+def test_a_cold_cache_compiled_once_serves_every_entry_point(tmp_path: Path) -> None:
+    cache = tmp_path / "numba"
+    cmd = [sys.executable, "-m", "roadenv.cli.main", "compile", "--jobs", "2"]
+    first = subprocess.run(cmd, env=_env(cache), capture_output=True, text=True, timeout=1200)
+    assert first.returncode == 0, first.stderr
+    assert "compiling mpc, vector-env, single-env in 2 processes" in first.stderr
+    assert first.stderr.count("(3/3)") == 1
+    again = subprocess.run(cmd, env=_env(cache), capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "every kernel is in the cache already" in again.stderr
+    probe = subprocess.run(
+        [sys.executable, "-c", PROBE], env=_env(cache), capture_output=True, text=True, timeout=600
+    )
+    assert probe.returncode == 0, probe.stderr
+    counts = json.loads(probe.stdout.strip().splitlines()[-1])
+    assert counts["misses"] == 0 and counts["hits"] > 0, counts
