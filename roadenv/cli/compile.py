@@ -52,6 +52,22 @@ def _vector_env() -> None:
     venv.step(np.zeros((n, 4), dtype=np.float32))
 
 
+def _vehicle() -> None:
+    """The vehicle's own batched advance, serial and threaded (``roadenv.vehicle.core``)."""
+    from roadenv.vehicle import core as vc
+    from roadenv.vehicle.params import ModelOptions, VehicleParams
+
+    options = vc.pack_options(ModelOptions())
+    for n in (1, vc.PARALLEL_MIN_BATCH):
+        state = np.zeros((n, vc.N_STATE))
+        c_act = np.full((n, 4), 1500.0)
+        params = vc.pack_params(VehicleParams(), n)
+        road = np.zeros((n, 5, 4))
+        vc.advance(
+            state, c_act, params, options, c_act.copy(), road, 0.005, 2, np.empty((n, vc.N_OUT))
+        )
+
+
 def _mpc() -> None:
     """The preview MPC on one env and on a batch (serial and threaded), and the adjoint."""
     from agents import make_agent
@@ -92,6 +108,12 @@ def _kernels_vector() -> list[Any]:
     return [ec._step_parallel, ec._reset_observe]
 
 
+def _kernels_vehicle() -> list[Any]:
+    from roadenv.vehicle import core as vc
+
+    return [vc._advance_serial, vc._advance_parallel]
+
+
 def _kernels_mpc() -> list[Any]:
     from agents import mpc
     from roadenv.envs import adjoint
@@ -114,12 +136,13 @@ class KernelGroup:
         return all(cache_is_warm(d) for d in self.kernels())
 
 
-#: Longest first (about 100 s, 100 s and 50 s of one core here): the pool starts them in
-#: this order.
+#: Longest first (of one core here, about 110 s, 60 s, 50 s and 40 s): the pool starts
+#: them in this order.
 GROUPS: tuple[KernelGroup, ...] = (
     KernelGroup("mpc", _mpc, _kernels_mpc),
     KernelGroup("vector-env", _vector_env, _kernels_vector),
     KernelGroup("single-env", _single_env, _kernels_single),
+    KernelGroup("vehicle", _vehicle, _kernels_vehicle),
 )
 
 

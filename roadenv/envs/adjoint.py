@@ -251,7 +251,7 @@ class EpisodeGradient:
         core, w = self._core, self._work
         steps = record_forward(
             a, self._init, w["state"], w["c_act"], w["pos"], w["wk"], w["counters"],
-            core.params, core._opts, core._k, core._sos, core.road, self._act, w["out"],
+            core.params, core._opts, core._k, core._sos, core.kernel_road, self._act, w["out"],
             w["obs"], w["terms"], w["flags"], w["noise"], core._scale, self._rec_x,
             self._rec_c, self._rec_pos, self._rec_out, self._rec_terms,
         )  # fmt: skip
@@ -275,7 +275,7 @@ class EpisodeGradient:
         n_run = self.steps
         if self._stage_rows < n_run:  # the road under the wheels does not depend on a
             stage_roads(
-                self._core.road[0], self._core._k, self._rec_pos, self._init[2][0, 1],
+                self._core.kernel_road[0], self._core._k, self._rec_pos, self._init[2][0, 1],
                 n_run, self._stage_road,
             )  # fmt: skip
             self._stage_rows = n_run

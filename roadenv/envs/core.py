@@ -22,7 +22,8 @@ tracks over the episode's length: about 4,000 samples each at the defaults, 32 k
 env), which dominates the per-env memory. A measured road (``road_file``) is loaded
 once, made periodic by :func:`roadenv.road.loop.loop_road` (a raised-cosine joint),
 and shared: ``road`` is then a read-only view of one (2, M) copy with a zero stride
-over the envs, and each episode starts at its own offset ``start[b]`` on it. With
+over the envs (the kernels read its single row, :attr:`RideCore.kernel_road`), and
+each episode starts at its own offset ``start[b]`` on it. With
 obstacles on a measured road every env needs its own copy (B x 8 M bytes). The
 obstacles are sampled on the grid of the buffer, relative to the episode's start
 (:meth:`RideCore._place_obstacles`).
@@ -133,6 +134,12 @@ _SENSOR_SCALE = np.array([s for _, _, s in SENSOR_CHANNELS])
 # Kernel
 # ======================================================================================
 @nb.njit(cache=True, inline="always")
+def _road_row(road, b):  # type: ignore[no-untyped-def]
+    """The row of ``road`` env ``b`` drives on: its own, or row 0 of a shared road."""
+    return b if road.shape[0] > 1 else 0
+
+
+@nb.njit(cache=True, inline="always")
 def _gauss(noise, b, stream):  # type: ignore[no-untyped-def]
     """A standard normal from env b's own xorshift64* stream ``stream`` (Box-Muller).
 
@@ -187,15 +194,16 @@ def _observe(b, state, c_act, pos, wk, params, k, road, out, obs, noise, scale):
         base = N_SENSORS
     n_prev = int(k[C_NPREVIEW])
     if n_prev > 0:
+        rb = _road_row(road, b)
         step = k[C_PREVIEW_D] / n_prev
         for j in range(n_prev):
             xa = pos[b, 0] + (j + 1) * step
-            o[base + j] = track_at(road[b, 0], k[C_DX], xa)
-            o[base + n_prev + j] = track_at(road[b, 1], k[C_DX], xa)
+            o[base + j] = track_at(road[rb, 0], k[C_DX], xa)
+            o[base + n_prev + j] = track_at(road[rb, 1], k[C_DX], xa)
             if k[C_PREVIEW_REAR] != 0.0:
                 xr = xa - k[C_WHEELBASE]
-                o[base + 2 * n_prev + j] = track_at(road[b, 0], k[C_DX], xr)
-                o[base + 3 * n_prev + j] = track_at(road[b, 1], k[C_DX], xr)
+                o[base + 2 * n_prev + j] = track_at(road[rb, 0], k[C_DX], xr)
+                o[base + 3 * n_prev + j] = track_at(road[rb, 1], k[C_DX], xr)
         sigma = k[C_PREVIEW_NOISE]
         if sigma > 0.0:  # a preview sensor's height error, on its own stream
             n_sides = 4 if k[C_PREVIEW_REAR] != 0.0 else 2
@@ -326,7 +334,7 @@ def _step_block(
         for s in range(2 * n_sub + 1):
             xs = pos[b, 0] + 0.5 * s * h * v
             rb[s, 0, j], rb[s, 1, j], rb[s, 2, j], rb[s, 3, j] = wheel_heights(
-                road[b], dx, xs, wheelbase
+                road[_road_row(road, b)], dx, xs, wheelbase
             )
     vc.advance_block(xb, cb, pb, opts, ccb, rb, h, n_sub, w, ob, n)
     vc.store_block(state, c_act, out, b0, n, xb, cb, ob)
@@ -360,9 +368,10 @@ def _step_blocks(
 ):  # type: ignore[no-untyped-def]  # fmt: skip
     """One control step of every env: the loop over blocks, compiled twice below."""
     for blk in nb.prange((state.shape[0] + vc.BLOCK - 1) // vc.BLOCK):
+        # prange's index is unsigned in the threaded loop: cast, for one block signature.
         _step_block(
-            blk, state, c_act, pos, wk, cnt, params, opts, k, sos, road, action, out, obs,
-            terms, flags, noise, scale,
+            np.int64(blk), state, c_act, pos, wk, cnt, params, opts, k, sos, road, action,
+            out, obs, terms, flags, noise, scale,
         )  # fmt: skip
 
 
@@ -383,7 +392,9 @@ def _reset_observe(
     """
     zr = np.empty(4)
     for b in idx:
-        zr[0], zr[1], zr[2], zr[3] = wheel_heights(road[b], k[C_DX], pos[b, 0], k[C_WHEELBASE])
+        zr[0], zr[1], zr[2], zr[3] = wheel_heights(
+            road[_road_row(road, b)], k[C_DX], pos[b, 0], k[C_WHEELBASE]
+        )
         for j in range(7):
             acc = 0.0
             for i in range(4):
@@ -457,6 +468,7 @@ class RideCore:
         self.counters = np.zeros((b, 2), dtype=np.int64)
         self.params = np.tile(self._base_row, (b, 1))
         self.road = self._road_buffers()
+        self._shared_road: np.ndarray | None = None  # kernel_road's copy of a shared road
         self.start = np.zeros(b)  # front-axle distance at the episode's start [m]
         #: The obstacles of each env's episode (positions from its start), as placed.
         self.episode_obstacles: list[tuple[Obstacle, ...]] = [() for _ in range(b)]
@@ -481,6 +493,20 @@ class RideCore:
     def road_period(self) -> float:
         """Period of the road buffer [m] (the road repeats after it)."""
         return self.n_road * self.config.road_dx
+
+    @property
+    def kernel_road(self) -> np.ndarray:
+        """The road array the kernels read: :attr:`road`, or for a shared measured road
+        its one (1, 2, M) row, which every env reads (``_road_row``).
+
+        Always C-contiguous and writable float32, so the kernels compile one signature
+        for the random and the measured road, one env or many.
+        """
+        if self.road.flags.writeable:
+            return self.road
+        if self._shared_road is None:
+            self._shared_road = np.array(self.measured[None], dtype=np.float32)
+        return self._shared_road
 
     def _road_buffers(self) -> np.ndarray:
         """The (B, 2, n_road) float32 road of every env: own buffers, or the shared view."""
@@ -529,6 +555,7 @@ class RideCore:
         state = self.__dict__.copy()
         if self.measured is not None and not self.config.obstacles:
             state["road"] = None  # the shared view: rebuilt, not copied B times
+            state["_shared_road"] = None
         return state
 
     def __setstate__(self, state: dict[str, object]) -> None:
@@ -585,7 +612,7 @@ class RideCore:
             self._unchecked.discard("reset")
         _reset_observe(
             idx, self.state, self.c_act, self.pos, self.wk, self.params, self._opts, self._k,
-            self.road, self._static_gain, self.out, self.obs, self.noise, self._scale,
+            self.kernel_road, self._static_gain, self.out, self.obs, self.noise, self._scale,
         )  # fmt: skip
 
     def step(self, actions: np.ndarray) -> None:
@@ -610,7 +637,7 @@ class RideCore:
             self._unchecked.discard("step")
         fn(
             self.state, self.c_act, self.pos, self.wk, self.counters, self.params, self._opts,
-            self._k, self._sos, self.road, self._action, self.out, self.obs, self.terms,
+            self._k, self._sos, self.kernel_road, self._action, self.out, self.obs, self.terms,
             self.flags, self.noise, self._scale,
         )  # fmt: skip
 

@@ -311,7 +311,9 @@ def new_block(n_stages):  # type: ignore[no-untyped-def]
     )
 
 
-@nb.njit(cache=True, inline="always")
+# Not inlined into the loops below (as ``roadenv.envs.core._step_block``): one compiled
+# block for the serial and the threaded loop.
+@nb.njit(cache=True)
 def _advance_range(state, c_act, params, o, c_cmd, road, h, n_sub, out, blk):  # type: ignore[no-untyped-def]
     b0 = blk * BLOCK
     n = min(BLOCK, state.shape[0] - b0)
@@ -329,7 +331,8 @@ def _advance_range(state, c_act, params, o, c_cmd, road, h, n_sub, out, blk):  #
 def _advance_blocks(state, c_act, params, o, c_cmd, road, h, n_sub, out):  # type: ignore[no-untyped-def]
     """Every block of the batch; compiled serially and threaded by ``serial_and_parallel``."""
     for blk in nb.prange((state.shape[0] + BLOCK - 1) // BLOCK):
-        _advance_range(state, c_act, params, o, c_cmd, road, h, n_sub, out, blk)
+        # prange's index is unsigned in the threaded loop: cast, for one block signature.
+        _advance_range(state, c_act, params, o, c_cmd, road, h, n_sub, out, np.int64(blk))
 
 
 _advance_serial, _advance_parallel = serial_and_parallel(_advance_blocks)
@@ -632,6 +635,7 @@ def simulate_series(x, c_act, p, o, c_cmd, road, t, out, states):  # type: ignor
     state at every sample; row 0 is the initial condition. x and c_act are updated.
     """
     n = t.shape[0]
+    one = np.int64(1)  # a typed count, not the literal 1: advance_one's usual signature
     stages = np.empty((3, 4))
     outputs(x, c_act, p, o, road[0], out[0])
     states[0] = x
@@ -640,5 +644,5 @@ def simulate_series(x, c_act, p, o, c_cmd, road, t, out, states):  # type: ignor
             stages[0, i] = road[k, i]
             stages[1, i] = 0.5 * (road[k, i] + road[k + 1, i])
             stages[2, i] = road[k + 1, i]
-        advance_one(x, c_act, p, o, c_cmd[k], stages, t[k + 1] - t[k], 1, out[k + 1])
+        advance_one(x, c_act, p, o, c_cmd[k], stages, t[k + 1] - t[k], one, out[k + 1])
         states[k + 1] = x
