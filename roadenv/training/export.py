@@ -48,25 +48,19 @@ def _actor_module(policy: Any) -> Any:
             super().__init__()
             self.extractor = model.policy.mlp_extractor.policy_net
             self.action_net = model.policy.action_net
-            norm = vn is not None and getattr(vn, "norm_obs", False)
-            if norm:
+            # Without a normalisation the graph has no (identity) nodes for one.
+            self.norm = vn is not None and getattr(vn, "norm_obs", False)
+            self.clip = float(vn.clip_obs) if self.norm else None
+            if self.norm:
                 mean = np.tile(vn.obs_rms.mean, frames)
                 scale = 1.0 / np.sqrt(np.tile(vn.obs_rms.var, frames) + vn.epsilon)
-                self.clip = float(vn.clip_obs)
-            else:
-                mean, scale, self.clip = 0.0, 1.0, None
-            width = policy.network_width * frames
-            self.register_buffer(
-                "mean", torch.as_tensor(np.broadcast_to(mean, (width,)).astype(np.float32))
-            )
-            self.register_buffer(
-                "scale", torch.as_tensor(np.broadcast_to(scale, (width,)).astype(np.float32))
-            )
+                self.register_buffer("mean", torch.as_tensor(mean.astype(np.float32)))
+                self.register_buffer("scale", torch.as_tensor(scale.astype(np.float32)))
 
         def forward(self, obs: Any) -> Any:
-            x = (obs - self.mean) * self.scale
-            if self.clip is not None:
-                x = torch.clamp(x, -self.clip, self.clip)
+            x = obs
+            if self.norm:
+                x = torch.clamp((obs - self.mean) * self.scale, -self.clip, self.clip)
             return torch.clamp(self.action_net(self.extractor(x)), -1.0, 1.0)
 
     return Actor().eval()
