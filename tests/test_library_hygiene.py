@@ -9,7 +9,7 @@ import sys
 import pytest
 
 SCRIPT = r"""
-import importlib, inspect, json, pkgutil, warnings
+import importlib, json, pkgutil, sys, warnings
 import matplotlib
 
 # Record who installs a process-wide warning filter or picks a backend: third-party
@@ -19,7 +19,8 @@ calls = []
 
 def spy(name, original):
     def wrapper(*args, **kwargs):
-        calls.append((name, inspect.stack()[1].frame.f_globals.get("__name__", "?")))
+        # The caller's frame alone (inspect.stack() would read the source of every frame).
+        calls.append((name, sys._getframe(1).f_globals.get("__name__", "?")))
         return original(*args, **kwargs)
 
     return wrapper
