@@ -80,13 +80,24 @@ def test_hyperparams_are_the_shipped_recipes(algo: str, model_dir: str) -> None:
 
 
 # --- training with rl-zoo3 ---------------------------------------------------------------
-def _zoo(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+# rl-zoo3's own entry point, called once per argument list in one process (its import,
+# about 5 s, paid once): ``python -m rl_zoo3.train`` with those arguments.
+ZOO_MAIN = """
+import json, sys
+from rl_zoo3.train import train
+for args in json.loads(sys.argv[1]):
+    sys.argv = ["rl_zoo3.train", *args]
+    train()
+"""
+
+
+def _zoo(*runs: list[str], cwd: Path) -> subprocess.CompletedProcess:
     # One torch thread: on 2 shared cores torch's default threads spin against each other
     # (a SAC gradient step took 0.7 s instead of 0.03 s under load).
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--env", ENV_ID, "--gym-packages", "roadenv",
-           "--num-threads", "1"]  # fmt: skip
-    res = subprocess.run(cmd + args, cwd=cwd, env=env, capture_output=True, text=True, timeout=900)
+    common = ["--env", ENV_ID, "--gym-packages", "roadenv", "--num-threads", "1"]
+    cmd = [sys.executable, "-c", ZOO_MAIN, json.dumps([common + list(r) for r in runs])]
+    res = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     return res
 
@@ -102,15 +113,15 @@ TINY = {
 def zoo_runs(tmp_path_factory) -> dict[str, Path]:
     """One tiny rl-zoo3 run per algorithm, with the shipped hyperparameter files."""
     logs = tmp_path_factory.mktemp("zoo")
-    runs = {}
-    for algo, params in TINY.items():
-        _zoo(
+    _zoo(
+        *(
             ["--algo", algo, "-conf", str(HYPER / f"{algo}.yml"), "-n", "256", "-f", str(logs),
-             "--eval-freq", "-1", "--seed", "0", "--device", "cpu", "-params", *params],
-            cwd=logs,
-        )  # fmt: skip
-        runs[algo] = logs / algo / f"{ENV_ID}_1"
-    return runs
+             "--eval-freq", "-1", "--seed", "0", "--device", "cpu", "-params", *params]
+            for algo, params in TINY.items()
+        ),
+        cwd=logs,
+    )  # fmt: skip
+    return {algo: logs / algo / f"{ENV_ID}_1" for algo in TINY}
 
 
 @pytest.mark.integration
