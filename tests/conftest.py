@@ -32,11 +32,17 @@ def pytest_configure(config: pytest.Config) -> None:
     workers = getattr(config.option, "numprocesses", None)
     if hasattr(config, "workerinput") or not workers or not isinstance(workers, int):
         return  # an xdist worker (the controller compiled), or no xdist at all
+    if config.option.collectonly:
+        return
+    import contextlib
+    import sys
+
     from roadenv.cli.compile import compile_kernels
 
     capture = config.pluginmanager.getplugin("capturemanager")
-    if capture is None:
-        compile_kernels(workers)
-        return
-    with capture.global_and_fixture_disabled():
-        compile_kernels(workers)
+    quiet = capture.global_and_fixture_disabled() if capture else contextlib.nullcontext()
+    with quiet:
+        try:
+            compile_kernels(workers)
+        except Exception as exc:  # the workers compile lazily; their tests report it
+            print(f"roadenv compile failed ({exc!r}); the workers compile", file=sys.stderr)

@@ -1,4 +1,4 @@
-"""``roadenv compile``: fill numba's on-disk cache with every physics kernel, in parallel.
+"""``roadenv compile``: fill numba's on-disk cache with the physics kernels, in parallel.
 
 The kernels compile on first use, one after another, in the process that needs them:
 about a minute for a single env, two more for a large vector env and the MPC. Several
@@ -184,9 +184,13 @@ def compile_kernels(jobs: int | None = None, *, quiet: bool = False) -> list[str
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(n_jobs, mp_context=context) as pool:
         futures = {pool.submit(_run_group, i): i for i in todo}
-        for done, future in enumerate(as_completed(futures), 1):
-            seconds = future.result()
-            say(f"{GROUPS[futures[future]].name} in {seconds:.0f} s ({done}/{len(todo)})")
+        try:
+            for done, future in enumerate(as_completed(futures), 1):
+                seconds = future.result()
+                say(f"{GROUPS[futures[future]].name} in {seconds:.0f} s ({done}/{len(todo)})")
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)  # not the groups still queued
+            raise
     say(f"done in {time.perf_counter() - start:.0f} s")
     return [GROUPS[i].name for i in todo]
 

@@ -22,7 +22,7 @@ tracks over the episode's length: about 4,000 samples each at the defaults, 32 k
 env), which dominates the per-env memory. A measured road (``road_file``) is loaded
 once, made periodic by :func:`roadenv.road.loop.loop_road` (a raised-cosine joint),
 and shared: ``road`` is then a read-only view of one (2, M) copy with a zero stride
-over the envs (the kernels read its single row, :attr:`RideCore.kernel_road`), and
+over the envs (the kernels read the same memory as one row, :attr:`RideCore.kernel_road`), and
 each episode starts at its own offset ``start[b]`` on it. With
 obstacles on a measured road every env needs its own copy (B x 8 M bytes). The
 obstacles are sampled on the grid of the buffer, relative to the episode's start
@@ -430,11 +430,12 @@ class RideCore:
         #: The measured road (periodic, its tracks as one read-only (2, M) float32 array),
         #: or None for the random road.
         self.measured: np.ndarray | None = None
+        #: The kernels' (1, 2, M) array of a shared measured road; ``measured`` is a
+        #: read-only view of its row (one copy in memory).
+        self._shared_road: np.ndarray | None = None
         if cfg.road_file is not None:
             looped = measured_road(cfg)
-            tracks = np.stack([looped.left, looped.right]).astype(np.float32)
-            tracks.setflags(write=False)
-            self.measured = tracks
+            self._share(np.stack([looped.left, looped.right]).astype(np.float32))
             self.n_road = int(looped.n_samples)
         else:
             self.n_road = _road_samples(cfg.road_length, cfg.road_dx)
@@ -468,7 +469,6 @@ class RideCore:
         self.counters = np.zeros((b, 2), dtype=np.int64)
         self.params = np.tile(self._base_row, (b, 1))
         self.road = self._road_buffers()
-        self._shared_road: np.ndarray | None = None  # kernel_road's copy of a shared road
         self.start = np.zeros(b)  # front-axle distance at the episode's start [m]
         #: The obstacles of each env's episode (positions from its start), as placed.
         self.episode_obstacles: list[tuple[Obstacle, ...]] = [() for _ in range(b)]
@@ -502,11 +502,23 @@ class RideCore:
         Always C-contiguous and writable float32, so the kernels compile one signature
         for the random and the measured road, one env or many.
         """
-        if self.road.flags.writeable:
+        if self.measured is None or self.config.obstacles:
             return self.road
-        if self._shared_road is None:
-            self._shared_road = np.array(self.measured[None], dtype=np.float32)
+        assert self._shared_road is not None
         return self._shared_road
+
+    def road_row(self, b: int) -> np.ndarray:
+        """The (2, M) tracks env ``b`` drives on, as the kernels read them."""
+        road = self.kernel_road
+        return road[b if road.shape[0] > 1 else 0]
+
+    def _share(self, tracks: np.ndarray) -> None:
+        """Hold the measured (2, M) tracks once: the kernels' writable (1, 2, M) array,
+        and :attr:`measured` a read-only view of its row."""
+        self._shared_road = np.array(tracks[None], dtype=np.float32)
+        view = self._shared_road[0]
+        view.setflags(write=False)
+        self.measured = view
 
     def _road_buffers(self) -> np.ndarray:
         """The (B, 2, n_road) float32 road of every env: own buffers, or the shared view."""
@@ -555,11 +567,15 @@ class RideCore:
         state = self.__dict__.copy()
         if self.measured is not None and not self.config.obstacles:
             state["road"] = None  # the shared view: rebuilt, not copied B times
-            state["_shared_road"] = None
+        state["_shared_road"] = None  # rebuilt from measured, of which it is the owner
         return state
 
     def __setstate__(self, state: dict[str, object]) -> None:
         self.__dict__.update(state)
+        if self.measured is not None:
+            self._share(self.measured)
+        else:
+            self._shared_road = None
         if self.road is None:
             self.road = self._road_buffers()
 

@@ -125,7 +125,9 @@ class RideRenderer:
         s = core.state[b]
         out = core.out[b]
         # Side view (left side): road, wheels, body.
-        self._road.set_ydata(g * track_profile(core.road[b, 0], cfg.road_dx, x_front + self._x_rel))
+        self._road.set_ydata(
+            g * track_profile(core.road_row(b)[0], cfg.road_dx, x_front + self._x_rel)
+        )
         wheel_z = g * s[[vc.STATE_WHEEL, vc.STATE_WHEEL + 2]] + WHEEL_RADIUS
         for patch, wx, wz in zip(self._side_wheels, self._wheel_x, wheel_z, strict=True):
             patch.set_center((wx, wz))

@@ -74,3 +74,36 @@ def test_a_cold_cache_compiled_once_serves_every_entry_point(tmp_path: Path) -> 
     assert probe.returncode == 0, probe.stderr
     counts = json.loads(probe.stdout.strip().splitlines()[-1])
     assert counts["misses"] == 0 and counts["hits"] > 0, counts
+
+
+# Steps the random road and a measured (shared) road, one env and a vector env, and
+# counts the signatures each kernel holds in this process.
+SIGNATURES = """
+import json, sys
+import numpy as np
+from roadenv.envs import core as ec
+from roadenv.envs.ride_env import RoadRideEnv
+from roadenv.envs.vector import RoadRideVectorEnv
+for options in ({}, {"road_file": sys.argv[1]}):
+    env = RoadRideEnv(episode_seconds=0.1, preview_points=2, **options)
+    env.reset(seed=0)
+    env.step(np.zeros(4, dtype=np.float32))
+    venv = RoadRideVectorEnv(3, episode_seconds=0.1, preview_points=2, **options)
+    venv.reset(seed=0)
+    venv.step(np.zeros((3, 4), dtype=np.float32))
+print(json.dumps({name: len(getattr(ec, name).signatures)
+                  for name in ("_step_serial", "_reset_observe")}))
+"""
+
+
+@pytest.mark.integration
+def test_the_random_and_the_measured_road_share_one_signature(measured_csv: Path) -> None:
+    res = subprocess.run(
+        [sys.executable, "-c", SIGNATURES, str(measured_csv)],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert res.returncode == 0, res.stderr
+    counts = json.loads(res.stdout.strip().splitlines()[-1])
+    assert counts == {"_step_serial": 1, "_reset_observe": 1}, counts
