@@ -16,6 +16,7 @@ kernels are all in the cache already is skipped (:func:`roadenv._numba.cache_is_
 from __future__ import annotations
 
 import argparse
+import importlib
 import multiprocessing
 import os
 import sys
@@ -89,60 +90,61 @@ def _mpc() -> None:
     grad.reward_and_gradient(np.zeros((grad.n_steps, 4)))
 
 
-def _kernels_single() -> list[Any]:
-    from roadenv.comfort import streaming
-    from roadenv.envs import core as ec
-    from roadenv.vehicle import core as vc
-
-    return [
-        ec._step_serial,
-        ec._reset_observe,
-        streaming.sos_filter_batch,
-        vc.simulate_series,
-    ]
-
-
-def _kernels_vector() -> list[Any]:
-    from roadenv.envs import core as ec
-
-    return [ec._step_parallel, ec._reset_observe]
-
-
-def _kernels_vehicle() -> list[Any]:
-    from roadenv.vehicle import core as vc
-
-    return [vc._advance_serial, vc._advance_parallel]
-
-
-def _kernels_mpc() -> list[Any]:
-    from agents import mpc
-    from roadenv.envs import adjoint
-
-    return [mpc._solve_serial, mpc._solve_parallel, adjoint.record_forward, adjoint.reverse_sweep]
-
-
 @dataclass(frozen=True)
 class KernelGroup:
-    """Kernels compiled together in one process: ``run`` calls them, ``kernels`` lists
-    the dispatchers whose cache entries show whether the group is compiled already."""
+    """Kernels compiled together in one process: ``run`` calls them, ``kernels`` names
+    (``module:attribute``) the dispatchers whose cache entries show whether the group
+    is compiled already, imported only when asked (:meth:`dispatchers`)."""
 
     name: str
     run: Callable[[], None]
-    kernels: Callable[[], list[Any]]
+    kernels: tuple[str, ...]
+
+    def dispatchers(self) -> list[Any]:
+        return [
+            getattr(importlib.import_module(module), attr)
+            for module, attr in (path.split(":") for path in self.kernels)
+        ]
 
     def is_cached(self) -> bool:
         from roadenv._numba import cache_is_warm
 
-        return all(cache_is_warm(d) for d in self.kernels())
+        return all(cache_is_warm(d) for d in self.dispatchers())
 
 
 #: Longest first (of one core here, about 110 s, 60 s, 50 s and 40 s): the pool starts
 #: them in this order.
 GROUPS: tuple[KernelGroup, ...] = (
-    KernelGroup("mpc", _mpc, _kernels_mpc),
-    KernelGroup("vector-env", _vector_env, _kernels_vector),
-    KernelGroup("single-env", _single_env, _kernels_single),
-    KernelGroup("vehicle", _vehicle, _kernels_vehicle),
+    KernelGroup(
+        "mpc",
+        _mpc,
+        (
+            "agents.mpc:_solve_serial",
+            "agents.mpc:_solve_parallel",
+            "roadenv.envs.adjoint:record_forward",
+            "roadenv.envs.adjoint:reverse_sweep",
+        ),
+    ),
+    KernelGroup(
+        "vector-env",
+        _vector_env,
+        ("roadenv.envs.core:_step_parallel", "roadenv.envs.core:_reset_observe"),
+    ),
+    KernelGroup(
+        "single-env",
+        _single_env,
+        (
+            "roadenv.envs.core:_step_serial",
+            "roadenv.envs.core:_reset_observe",
+            "roadenv.comfort.streaming:sos_filter_batch",
+            "roadenv.vehicle.core:simulate_series",
+        ),
+    ),
+    KernelGroup(
+        "vehicle",
+        _vehicle,
+        ("roadenv.vehicle.core:_advance_serial", "roadenv.vehicle.core:_advance_parallel"),
+    ),
 )
 
 
@@ -201,7 +203,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "compile",
         help="compile the physics kernels into numba's on-disk cache, in parallel",
         description=(
-            "Compile every numba kernel (single and vector env, preview MPC, adjoint, "
+            "Compile the physics kernels (single and vector env, preview MPC, adjoint, "
             "simulation) into numba's on-disk cache, spread over several processes. "
             "Kernels otherwise compile on first use in each process that needs them; run "
             "this once in a container build or before starting many processes at once."

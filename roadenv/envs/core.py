@@ -22,8 +22,9 @@ tracks over the episode's length: about 4,000 samples each at the defaults, 32 k
 env), which dominates the per-env memory. A measured road (``road_file``) is loaded
 once, made periodic by :func:`roadenv.road.loop.loop_road` (a raised-cosine joint),
 and shared: ``road`` is then a read-only view of one (2, M) copy with a zero stride
-over the envs (the kernels read the same memory as one row, :attr:`RideCore.kernel_road`), and
-each episode starts at its own offset ``start[b]`` on it. With
+over the envs (the kernels read the same memory as one row,
+:attr:`RideCore.kernel_road`), and each episode starts at its own offset ``start[b]``
+on it. With
 obstacles on a measured road every env needs its own copy (B x 8 M bytes). The
 obstacles are sampled on the grid of the buffer, relative to the episode's start
 (:meth:`RideCore._place_obstacles`).

@@ -53,7 +53,7 @@ def test_every_group_names_its_kernels() -> None:
     names = [g.name for g in GROUPS]
     assert names == ["mpc", "vector-env", "single-env", "vehicle"]
     for group in GROUPS:
-        kernels = group.kernels()
+        kernels = group.dispatchers()
         assert kernels and all(hasattr(k, "stats") for k in kernels), group.name
 
 
