@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numba as nb
 import numpy as np
 
 from agents.base import LayoutSource, resolve_layout, restart_flags
@@ -321,22 +322,54 @@ def stack_frames(
     an env whose episode starts (or with no stack yet) restarts from zeros. ``obs`` is
     one observation (d,) or a batch (n, d); the stack is (n, d * depth) float32,
     written into ``out`` if given (which may be ``stacked`` itself: rolled in place).
+    One compiled call does the roll, so a batch of one costs about a microsecond.
     """
     single = obs.ndim == 1
-    batch = obs[None, :] if single else obs
+    batch = obs.reshape(1, -1) if single else obs
+    if batch.dtype != np.float32 or not batch.flags.c_contiguous:
+        batch = np.ascontiguousarray(batch, dtype=np.float32)
     n, d = batch.shape
     width = d * depth
     new = np.empty((n, width), dtype=np.float32) if out is None else out
     if stacked is None or np.shape(stacked) != (n, width):
-        new[...] = 0.0
+        _push_frame(new, new, batch, np.ones(n, dtype=np.bool_))
     else:
-        new[:, : width - d] = stacked[:, d:]  # numpy copies overlapping slices safely
-        if episode_start is not None:
-            restart = np.asarray(episode_start, dtype=bool).reshape(n)
-            if restart.any():
-                new[restart] = 0.0
-    new[:, width - d :] = batch
+        if stacked is not new:  # (rolling ``out`` in place is the loops' case)
+            stacked = np.ascontiguousarray(stacked, dtype=np.float32)
+        _push_frame(new, stacked, batch, _restart_mask(episode_start, n))
     return (new[0] if single else new), new
+
+
+def _restart_mask(episode_start: Any, n: int) -> np.ndarray:
+    """``episode_start`` as the contiguous boolean (n,) the compiled roll reads."""
+    if (
+        isinstance(episode_start, np.ndarray)
+        and episode_start.dtype == np.bool_
+        and episode_start.shape == (n,)
+        and episode_start.flags.c_contiguous
+    ):
+        return episode_start  # SB3's own flags: no copy
+    return np.ascontiguousarray(restart_flags("frame stack", episode_start, n))
+
+
+@nb.njit(cache=True, nogil=True)
+def _push_frame(
+    new: np.ndarray, stacked: np.ndarray, frame: np.ndarray, restart: np.ndarray
+) -> None:
+    """Row i of ``new``: row i of ``stacked`` less its oldest frame (zeros where
+    ``restart[i]``), then ``frame[i]``. ``new`` may be ``stacked``: the copy runs forward."""
+    n, width = new.shape
+    d = frame.shape[1]
+    keep = width - d
+    for i in range(n):
+        if restart[i]:
+            for j in range(keep):
+                new[i, j] = 0.0
+        else:
+            for j in range(keep):
+                new[i, j] = stacked[i, j + d]
+        for j in range(d):
+            new[i, keep + j] = frame[i, j]
 
 
 def resolve_run(path: str | Path) -> tuple[Path, Path]:

@@ -42,9 +42,11 @@ def latency(policy, env: RoadRideVectorEnv) -> tuple[np.ndarray, float]:
     state = None
     times = []
     total = 0.0
+    starts = np.zeros((env.config.n_steps, 1), dtype=bool)  # the caller's flags, made
+    starts[0] = True  # before the clock starts
     for k in range(env.config.n_steps):
         t0 = time.perf_counter()
-        action, state = policy.predict(obs, state, np.array([k == 0]), deterministic=True)
+        action, state = policy.predict(obs, state, starts[k], deterministic=True)
         times.append(time.perf_counter() - t0)
         obs, reward, *_ = env.step(action)
         total += float(reward[0])

@@ -217,3 +217,36 @@ def test_frame_stack_acts_as_sb3s_vec_frame_stack() -> None:
     assert ends >= 4  # both envs crossed two episode ends
     with pytest.raises(ValueError, match="frame_stack must be an integer >= 1"):
         SB3Policy(model, kw, frame_stack=0)
+
+
+def test_stack_frames_rolls_like_a_deque_in_place_or_not() -> None:
+    """The compiled roll against the rule written out: per env, the last ``depth``
+    observations oldest first, zeros before an episode's first, whether the stack is
+    rolled in place (``out`` is the state, the loops' case) or copied; float64 input,
+    a list of flags and a strided batch are accepted, wrong flags refused by name."""
+    from agents.policy import stack_frames
+
+    rng = np.random.default_rng(3)
+    n, d, depth = 3, 5, 3
+    history: list[list[np.ndarray]] = [[] for _ in range(n)]
+    in_place = copied = None
+    for step in range(12):
+        obs = rng.standard_normal((n, 2 * d))[:, ::2]  # float64, not contiguous
+        start = [step == 0, step % 4 == 2, False]
+        for i in range(n):
+            history[i] = ([] if start[i] else history[i])[-(depth - 1) :] + [obs[i]]
+        want = np.zeros((n, d * depth), dtype=np.float32)
+        for i in range(n):
+            frames = np.concatenate(history[i]).astype(np.float32)
+            want[i, want.shape[1] - frames.size :] = frames
+        buf = np.empty((n, d * depth), dtype=np.float32) if in_place is None else in_place
+        x, in_place = stack_frames(obs, in_place, start, depth, out=buf)
+        assert x is buf and in_place is buf
+        y, copied = stack_frames(obs, copied, np.array(start), depth)
+        np.testing.assert_array_equal(x, want)
+        np.testing.assert_array_equal(y, want)
+    one, stack = stack_frames(obs[0], None, None, depth)
+    assert one.shape == (d * depth,) and stack.shape == (1, d * depth)
+    np.testing.assert_array_equal(one[-d:], obs[0].astype(np.float32))
+    with pytest.raises(ValueError, match="frame stack: episode_start must have one flag"):
+        stack_frames(obs, copied, [True], depth)
