@@ -54,6 +54,7 @@ from agents.laws import (
 )
 from agents.lqr import ClippedLQR, LQRDesign, design_lqr
 from agents.mpc import MPC, PlanState, PreviewMPC, PreviewMPCKF, RecedingHorizon
+from agents.onnx_policy import OnnxPolicy
 from agents.policy import PolicyState, SB3Policy, check_policy_path, load_policy
 from agents.preview import PreviewDesign, PreviewLQR, design_preview_lqr
 from agents.registry import (
@@ -73,6 +74,7 @@ __all__ = [
     "GAIN_NAMES",
     "LQRKF",
     "MPC",
+    "OnnxPolicy",
     "PlanState",
     "PreviewMPC",
     "PreviewMPCKF",

@@ -1,23 +1,38 @@
-"""A policy exported by ``roadenv export`` (ONNX), run by onnxruntime without torch or SB3.
+"""A policy exported by ``roadenv export`` (ONNX), run without torch or SB3.
 
 What a damper ECU runs: the network as one graph from the frame-stacked observation to
 the four clipped commands (the observation normalisation inside it), and the frame
 stack kept here in a numpy buffer between calls, in SB3's ``state``. The graph carries
 what binding needs in its metadata (:func:`roadenv.training.export.export_onnx` writes
 it): the observation's channel names, the env options that reproduce them and the
-frame-stack depth. Needs the ``onnx`` extra::
+frame-stack depth. Two runtimes read the same file (the ``onnx`` extra):
 
-    from agents.onnx_policy import OnnxPolicy
+- ``runtime="onnxruntime"`` (the default): onnxruntime on ``threads`` intra-op threads,
+  any graph;
+- ``runtime="compiled"``: the graph's layers as arrays and one compiled (numba) loop
+  over them, as an ECU's generated code runs a network: no interpreter between the
+  layers and no per-call set-up. It reads the graphs ``roadenv export`` writes (an
+  optional ``Sub``, ``Mul``, ``Clip`` normalisation, then ``Gemm`` layers each with an
+  optional ``Relu`` or ``Tanh``, then an optional ``Clip``) and refuses any other, by
+  operator. Its actions equal onnxruntime's to float32 rounding
+  (``tests/training/test_export.py``).
+
+::
+
+    from agents import OnnxPolicy
     policy = OnnxPolicy("student.onnx").bind(env)   # refuses another layout
     action, state = policy.predict(obs, state, episode_start)
+    ecu = OnnxPolicy("student.onnx", runtime="compiled").bind(env)
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
+import numba as nb
 import numpy as np
 
 from agents.base import LayoutSource
@@ -28,30 +43,54 @@ META_OBSERVATION_NAMES = "roadenv.observation_names"
 META_ENV_OPTIONS = "roadenv.env_options"
 META_FRAME_STACK = "roadenv.frame_stack"
 
+RUNTIMES = ("onnxruntime", "compiled")
+
+#: Activation codes of the compiled runtime's layers.
+_ACTIVATIONS = {"Relu": 1, "Tanh": 2}
+
 
 class OnnxPolicy:
-    """An exported actor on onnxruntime, on ``threads`` intra-op threads (one: an ECU).
+    """An exported actor on onnxruntime (``threads`` intra-op threads; one: an ECU) or
+    on the compiled runtime (one thread).
 
     Attributes:
         name: display name (the file's stem by default).
+        runtime: ``"onnxruntime"`` or ``"compiled"``.
         observation_names: the layout the policy reads.
         env_options: the layout options that reproduce it.
         frame_stack: observations the graph sees at once, oldest first (zeros before an
             episode's first), as SB3's ``VecFrameStack`` stacks them.
 
     Raises:
-        ValueError: the file is not a graph written by ``roadenv export``.
+        ValueError: ``runtime`` unknown, the file is not a graph written by
+            ``roadenv export``, or (compiled) a graph with operators it does not run.
     """
 
-    def __init__(self, path: str | Path, name: str | None = None, threads: int = 1) -> None:
-        import onnxruntime as ort
-
+    def __init__(
+        self,
+        path: str | Path,
+        name: str | None = None,
+        threads: int = 1,
+        runtime: str = "onnxruntime",
+    ) -> None:
+        if runtime not in RUNTIMES:
+            raise ValueError(f"runtime must be one of {', '.join(RUNTIMES)}; got {runtime!r}")
         path = Path(path)
-        opts = ort.SessionOptions()
-        opts.intra_op_num_threads = threads
-        opts.inter_op_num_threads = 1
-        self.session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
-        meta = self.session.get_modelmeta().custom_metadata_map
+        self.session: Any = None
+        self.layers: Layers | None = None
+        if runtime == "onnxruntime":
+            import onnxruntime as ort
+
+            opts = ort.SessionOptions()
+            opts.intra_op_num_threads = threads
+            opts.inter_op_num_threads = 1
+            self.session = ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
+            meta = self.session.get_modelmeta().custom_metadata_map
+        else:
+            import onnx
+
+            model = onnx.load(str(path))
+            meta = {p.key: p.value for p in model.metadata_props}
         missing = [k for k in (META_OBSERVATION_NAMES, META_ENV_OPTIONS, META_FRAME_STACK)
                    if k not in meta]  # fmt: skip
         if missing:
@@ -59,12 +98,15 @@ class OnnxPolicy:
                 f"{str(path)!r} lacks the metadata {', '.join(missing)}: export it with "
                 "roadenv export RUN --out FILE.onnx"
             )
+        if runtime == "compiled":
+            self.layers = read_layers(model, str(path))
         self.observation_names: list[str] = json.loads(meta[META_OBSERVATION_NAMES])
         self.env_options: dict[str, Any] = json.loads(meta[META_ENV_OPTIONS])
         self.frame_stack = int(meta[META_FRAME_STACK])
         self.name = name or path.stem
         self.path = path
-        self._bound: tuple[np.ndarray, np.ndarray, Any] | None = None
+        self.runtime = runtime
+        self._bound: tuple[np.ndarray, np.ndarray, Callable[[], Any]] | None = None
 
     def bind(self, env: LayoutSource) -> OnnxPolicy:
         """This policy, after checking that ``env`` has its layout (ValueError if not)."""
@@ -80,7 +122,7 @@ class OnnxPolicy:
     ) -> tuple[np.ndarray, Any]:
         """The commands for one observation or a batch; ``state`` is the frame stack.
 
-        The stack lives in a buffer that onnxruntime reads in place (bound once per batch
+        The stack lives in a buffer the runtime reads in place (made once per batch
         size), and the returned state is that buffer: pass back the state the last call
         returned, as SB3's loops do (any other state, or None, is copied in), and copy it
         to keep it, since the next call overwrites it.
@@ -92,23 +134,223 @@ class OnnxPolicy:
                 f"channels; got shape {obs.shape}"
             )
         batch = obs[None, :] if obs.ndim == 1 else obs
-        x, y, binding = self._binding(batch.shape[0])
+        x, y, run = self._buffers(batch.shape[0])
         stack_frames(batch, state, episode_start, self.frame_stack, out=x)
-        self.session.run_with_iobinding(binding)
+        run()
         return (y[0].copy() if obs.ndim == 1 else y.copy()), x
 
-    def _binding(self, n: int) -> tuple[np.ndarray, np.ndarray, Any]:
-        """The input and output buffers of a batch of ``n`` and their binding."""
+    def _buffers(self, n: int) -> tuple[np.ndarray, np.ndarray, Callable[[], Any]]:
+        """The input and output buffers of a batch of ``n`` and the call that fills the
+        output from the input."""
         if self._bound is None or self._bound[0].shape[0] != n:
-            import onnxruntime as ort
-
             x = np.zeros((n, len(self.observation_names) * self.frame_stack), np.float32)
             y = np.zeros((n, 4), np.float32)
-            binding = self.session.io_binding()
-            binding.bind_cpu_input("observation", x)
-            binding.bind_ortvalue_output("action", ort.OrtValue.ortvalue_from_numpy(y))
-            self._bound = (x, y, binding)
+            if self.layers is None:
+                import onnxruntime as ort
+
+                binding = self.session.io_binding()
+                binding.bind_cpu_input("observation", x)
+                binding.bind_ortvalue_output("action", ort.OrtValue.ortvalue_from_numpy(y))
+                run = _partial(self.session.run_with_iobinding, binding)
+            else:
+                layers = self.layers
+                work = np.zeros((2, int(layers.sizes.max())), np.float32)
+                run = _partial(_forward, x, *layers, work, y)
+            self._bound = (x, y, run)
         return self._bound
 
     def __repr__(self) -> str:
-        return f"OnnxPolicy({self.name!r}, path={str(self.path)!r})"
+        return f"OnnxPolicy({self.name!r}, path={str(self.path)!r}, runtime={self.runtime!r})"
+
+
+def _partial(f: Callable[..., Any], *args: Any) -> Callable[[], Any]:
+    """``f`` with its arguments bound (the call of one decision, made once per batch size)."""
+    return lambda: f(*args)
+
+
+class Layers(NamedTuple):
+    """An exported actor as the compiled runtime reads it.
+
+    The input ``x`` (width ``sizes[0]``) is normalised as ``clip((x - mean) * scale,
+    -clip_obs, clip_obs)`` (zeros, ones and infinity when the graph has no
+    normalisation); layer ``l`` maps ``sizes[l]`` to ``sizes[l + 1]`` values with the
+    weights at ``weights[offsets[l]:]`` (``sizes[l + 1]`` rows of ``sizes[l]``, row-major)
+    then the biases, then the activation ``activations[l]`` (0 none, 1 ReLU, 2 tanh);
+    the output is clipped to ``[low, high]``.
+    """
+
+    mean: np.ndarray
+    scale: np.ndarray
+    clip_obs: float
+    weights: np.ndarray
+    offsets: np.ndarray
+    sizes: np.ndarray
+    activations: np.ndarray
+    low: float
+    high: float
+
+
+def read_layers(model: Any, source: str = "graph") -> Layers:
+    """The layers of an ONNX ``model`` as ``roadenv export`` writes it (a chain from the
+    input ``observation`` to the output ``action``).
+
+    Raises:
+        ValueError: naming ``source`` and the first node the chain does not allow.
+    """
+    from onnx import numpy_helper
+
+    consts = {t.name: numpy_helper.to_array(t) for t in model.graph.initializer}
+    for node in model.graph.node:
+        if node.op_type == "Constant":
+            consts[node.output[0]] = numpy_helper.to_array(node.attribute[0].t)
+    current = model.graph.input[0].name
+    width = _input_width(model, source)
+    mean = np.zeros(width, np.float32)
+    scale = np.ones(width, np.float32)
+    clip_obs, low, high = np.inf, -np.inf, np.inf
+    # The chain's stages in order: input, centred (Sub), scaled (Mul), clipped (Clip),
+    # layers (Gemm, each with its activation), output (Clip).
+    stage = "input"
+    layers: list[tuple[np.ndarray, np.ndarray]] = []
+    activations: list[int] = []
+
+    def refuse(node: Any, why: str) -> ValueError:
+        return ValueError(
+            f"{source}: the compiled runtime runs the graphs roadenv export writes "
+            f"(Sub, Mul, Clip, then Gemm layers with Relu or Tanh, then Clip); node "
+            f"{node.name or node.op_type!r} ({node.op_type}) {why}; use "
+            "runtime='onnxruntime'"
+        )
+
+    for node in model.graph.node:
+        op = node.op_type
+        if op == "Constant":
+            continue
+        if not node.input or node.input[0] != current:
+            raise refuse(node, "does not continue the chain")
+        others = [consts.get(name) for name in node.input[1:]]
+        if any(o is None for o in others):
+            raise refuse(node, "takes a second input that is not a constant")
+        attrs = {a.name: a for a in node.attribute}
+        if op == "Sub" and stage == "input" and len(others) == 1:
+            mean = np.broadcast_to(others[0].astype(np.float32), (width,)).copy()
+            stage = "centred"
+        elif op == "Mul" and stage in ("input", "centred") and len(others) == 1:
+            scale = np.broadcast_to(others[0].astype(np.float32), (width,)).copy()
+            stage = "scaled"
+        elif op == "Clip" and stage != "output" and len(others) == 2:
+            lo, hi = (float(o) for o in others)
+            if stage == "layers":
+                low, high = lo, hi
+                stage = "output"
+            elif lo != -hi or stage == "clipped":
+                raise refuse(node, "clips the input unevenly or twice")
+            else:
+                clip_obs = hi
+                stage = "clipped"
+        elif op == "Gemm" and stage != "output":
+            alpha = attrs["alpha"].f if "alpha" in attrs else 1.0
+            beta = attrs["beta"].f if "beta" in attrs else 1.0
+            trans_a = attrs["transA"].i if "transA" in attrs else 0
+            trans_b = attrs["transB"].i if "transB" in attrs else 0
+            if alpha != 1.0 or beta != 1.0 or trans_a or len(others) != 2:
+                raise refuse(node, "is not x @ W + b")
+            w, b = others
+            w = (w if trans_b else w.T).astype(np.float32)  # (out, in)
+            w_in = width if not layers else layers[-1][0].shape[0]
+            if w.shape[1] != w_in or b.reshape(-1).shape != (w.shape[0],):
+                raise refuse(node, f"has weights {w.shape} for an input of {w_in}")
+            layers.append((w, b.reshape(-1).astype(np.float32)))
+            activations.append(0)
+            stage = "layers"
+        elif op in _ACTIVATIONS and stage == "layers" and activations[-1] == 0:
+            activations[-1] = _ACTIVATIONS[op]
+        else:
+            raise refuse(node, "is not allowed here")
+        current = node.output[0]
+    if not layers or current != model.graph.output[0].name:
+        raise ValueError(f"{source}: the graph has no Gemm layer ending in its output")
+    sizes = np.array([width] + [w.shape[0] for w, _ in layers], dtype=np.int64)
+    blocks = [np.concatenate([w.reshape(-1), b]) for w, b in layers]
+    offsets = np.cumsum([0] + [blk.size for blk in blocks[:-1]]).astype(np.int64)
+    return Layers(
+        mean,
+        scale,
+        float(clip_obs),
+        np.concatenate(blocks).astype(np.float32),
+        offsets,
+        sizes,
+        np.array(activations, dtype=np.int64),
+        float(low),
+        float(high),
+    )
+
+
+def _input_width(model: Any, source: str) -> int:
+    """The graph input's second dimension (ValueError if it is not a fixed number)."""
+    dims = model.graph.input[0].type.tensor_type.shape.dim
+    if len(dims) != 2 or not dims[1].dim_value:
+        raise ValueError(f"{source}: the input is not (batch, width) with a fixed width")
+    return int(dims[1].dim_value)
+
+
+#: Floating-point freedoms of the compiled runtime: sums may be reordered (vectorised)
+#: and fused, as a BLAS's are; no assumption that values are finite (the input clip of
+#: a graph without normalisation is infinite).
+_FAST = {"reassoc", "contract", "nsz"}
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FAST)
+def _forward(
+    x: np.ndarray,
+    mean: np.ndarray,
+    scale: np.ndarray,
+    clip_obs: float,
+    weights: np.ndarray,
+    offsets: np.ndarray,
+    sizes: np.ndarray,
+    activations: np.ndarray,
+    low: float,
+    high: float,
+    work: np.ndarray,
+    y: np.ndarray,
+) -> None:
+    """``y[i]`` = the network of :class:`Layers` on ``x[i]``, row by row; ``work`` holds
+    two rows of the widest layer (each layer reads one and writes the other)."""
+    n_layers = activations.shape[0]
+    for i in range(x.shape[0]):
+        for j in range(sizes[0]):
+            work[0, j] = min(max((x[i, j] - mean[j]) * scale[j], -clip_obs), clip_obs)
+        src = 0
+        for layer in range(n_layers):
+            _layer(work[src], weights, offsets[layer], sizes[layer], sizes[layer + 1],
+                   activations[layer], work[1 - src])  # fmt: skip
+            src = 1 - src
+        for k in range(sizes[n_layers]):
+            y[i, k] = min(max(work[src, k], low), high)
+
+
+@nb.njit(cache=True, nogil=True, fastmath=_FAST)
+def _layer(
+    a: np.ndarray,
+    weights: np.ndarray,
+    start: int,
+    n_in: int,
+    n_out: int,
+    activation: int,
+    b: np.ndarray,
+) -> None:
+    """``b[:n_out]`` = activation(W @ a[:n_in] + bias), W the (n_out, n_in) rows at
+    ``weights[start:]`` and the biases after them: one dot product per output."""
+    w = weights[start : start + n_out * n_in].reshape((n_out, n_in))
+    bias = start + n_out * n_in
+    for k in range(n_out):
+        acc = np.float32(0.0)
+        for j in range(n_in):
+            acc += w[k, j] * a[j]
+        acc += weights[bias + k]
+        if activation == 1:
+            acc = max(acc, np.float32(0.0))
+        elif activation == 2:
+            acc = np.tanh(acc)
+        b[k] = acc

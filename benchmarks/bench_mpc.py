@@ -6,7 +6,8 @@
     ``preview_lqr_kf``, ``mpc``, ``preview_mpc`` and ``preview_mpc_kf`` at their default
     settings, and for any ``--model`` given (e.g. a student network: through
     ``agents.load_policy``, and exported to ONNX and run by ``agents.OnnxPolicy`` on one
-    onnxruntime thread, as an ECU would run it); the ratio of each to ``preview_mpc``
+    onnxruntime thread and on its compiled runtime, as an ECU's generated code runs a
+    network); the ratio of each to ``preview_mpc``
     and the real-time margin (the control period is 10 ms). torch runs on one thread.
 (b) Throughput on every core: ``preview_mpc`` driving ``--roads`` roads at once (one
     vector env, the solves of a step in one parallel call), and the wall time this gives
@@ -82,16 +83,16 @@ def main() -> None:
         t, reward = latency(policy, env)
         rows.append((name, t.mean(), np.percentile(t, 99), t.sum(), reward))
         if source not in LAWS:
-            onnx = onnx_latency(source, env)
-            if onnx is not None:
-                t, reward = onnx
-                rows.append((f"{name} (onnx)", t.mean(), np.percentile(t, 99), t.sum(), reward))
+            for runtime, (t, reward) in onnx_latency(source, env).items():
+                rows.append(
+                    (f"{name} ({runtime})", t.mean(), np.percentile(t, 99), t.sum(), reward)
+                )
     ref = next(r[1] for r in rows if r[0] == "preview_mpc")
     print("\n(a) one core, a batch of one, C 70, one 10 s episode (the env's step excluded)")
-    print(f"{'controller':<16}{'ms/step':>9}{'p99 ms':>9}{'s/episode':>11}{'x mpc':>8}"
+    print(f"{'controller':<32}{'ms/step':>9}{'p99 ms':>9}{'s/episode':>11}{'x mpc':>8}"
           f"{'reward/step':>13}")  # fmt: skip
     for name, mean, p99, total, reward in rows:
-        print(f"{name:<16}{1e3 * mean:9.3f}{1e3 * p99:9.3f}{total:11.2f}{mean / ref:8.3f}"
+        print(f"{name:<32}{1e3 * mean:9.3f}{1e3 * p99:9.3f}{total:11.2f}{mean / ref:8.3f}"
               f"{reward:13.4f}")  # fmt: skip
     print(f"preview_mpc: {1e3 * ref:.2f} ms per step = {100 * ref / 0.01:.0f} % of the 10 ms "
           "control period (target < 5 ms)")  # fmt: skip
@@ -111,21 +112,25 @@ def main() -> None:
           f"conditions: about {3 * wall * 20 / args.roads / 60:.1f} min (target < 10 min)")  # fmt: skip
 
 
-def onnx_latency(path: str, env: RoadRideVectorEnv):
-    """:func:`latency` of the run exported to ONNX, or None if it does not export."""
+def onnx_latency(path: str, env: RoadRideVectorEnv) -> dict:
+    """:func:`latency` of the run exported to ONNX, on each of ``OnnxPolicy``'s runtimes
+    (none if the run does not export)."""
     import tempfile
 
-    from agents.onnx_policy import OnnxPolicy
+    from agents.onnx_policy import RUNTIMES, OnnxPolicy
     from roadenv.training.export import export_onnx
 
     with tempfile.TemporaryDirectory() as tmp:
         try:
             out = export_onnx(path, f"{tmp}/policy.onnx")
         except (ValueError, ImportError):
-            return None
-        policy = OnnxPolicy(out).bind(env)
-        latency(policy, env)
-        return latency(policy, env)
+            return {}
+        out_times = {}
+        for runtime in RUNTIMES:
+            policy = OnnxPolicy(out, runtime=runtime).bind(env)
+            latency(policy, env)  # warm (and compiled)
+            out_times[runtime] = latency(policy, env)
+        return out_times
 
 
 def drive(policy, env: RoadRideVectorEnv) -> None:

@@ -50,11 +50,12 @@ def test_onnxruntime_gives_the_policys_actions(run_dir: Path, tmp_path: Path, ca
     # the layout and the stack's depth from the graph's metadata and keeps the stack.
     runtime = OnnxPolicy(out).bind(env)
     other = OnnxPolicy(out)
+    compiled = OnnxPolicy(out, runtime="compiled").bind(env)
     assert runtime.frame_stack == policy.frame_stack
     assert runtime.observation_names == list(policy.observation_names)
     assert runtime.env_options == policy.env_options
     obs, _ = env.reset(seed=3)
-    state, stack, runtime_state = None, None, None
+    state, stack, runtime_state, compiled_state = None, None, None, None
     for k in range(50):
         start = np.full(2, k == 0)
         action, state = policy.predict(obs, state, start)
@@ -69,12 +70,45 @@ def test_onnxruntime_gives_the_policys_actions(run_dir: Path, tmp_path: Path, ca
         # The batch, its stack rolled in place from the state the last call returned.
         runtime_action, runtime_state = runtime.predict(obs, runtime_state, start)
         np.testing.assert_allclose(runtime_action, action, atol=1e-5)
+        # The compiled runtime on the same file.
+        compiled_action, compiled_state = compiled.predict(obs, compiled_state, start)
+        np.testing.assert_allclose(compiled_action, action, atol=1e-5)
         obs, *_ = env.step(action)
     with pytest.raises(ValueError, match="channel"):
         runtime.bind(RoadRideVectorEnv(1))
 
 
-def test_a_graph_without_the_layout_is_refused(tmp_path: Path) -> None:
+@pytest.mark.parametrize("run", ["models/ppo-full", "models/mpc-student"])
+def test_a_shipped_policy_exports_and_runs_on_both_runtimes(tmp_path: Path, run: str) -> None:
+    """``models/ppo-full`` (plain PPO, VecNormalize's statistics, tanh layers: the graph
+    holds the normalisation and its clip) and the student (ReLU, three frames, no
+    normalisation): both runtimes give the policy's actions over a 2 s episode of three
+    roads."""
+    from agents import load_policy
+    from roadenv.envs.vector import RoadRideVectorEnv
+
+    out = tmp_path / "policy.onnx"
+    assert main(["export", run, "--out", str(out)]) == 0
+    policy = load_policy(run)
+    runtimes = {r: OnnxPolicy(out, runtime=r) for r in ("onnxruntime", "compiled")}
+    layers = runtimes["compiled"].layers
+    vn = policy.vecnormalize
+    assert layers is not None
+    assert layers.clip_obs == (vn.clip_obs if vn is not None and vn.norm_obs else np.inf)
+    env = RoadRideVectorEnv(3, episode_seconds=2.0, **policy.env_options)
+    states, state = dict.fromkeys(runtimes), None
+    obs, _ = env.reset(seed=11)
+    for k in range(env.config.n_steps):
+        start = np.full(3, k == 0)
+        action, state = policy.predict(obs, state, start)
+        for r, runtime in runtimes.items():
+            got, states[r] = runtime.predict(obs, states[r], start)
+            np.testing.assert_allclose(got, action, atol=1e-5)
+        obs, *_ = env.step(action)
+
+
+@pytest.mark.parametrize("runtime", ["onnxruntime", "compiled"])
+def test_a_graph_without_the_layout_is_refused(tmp_path: Path, runtime: str) -> None:
     import onnx
     from onnx import TensorProto, helper
 
@@ -87,7 +121,7 @@ def test_a_graph_without_the_layout_is_refused(tmp_path: Path) -> None:
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
     onnx.save(model, str(tmp_path / "bare.onnx"))
     with pytest.raises(ValueError, match="roadenv export"):
-        OnnxPolicy(tmp_path / "bare.onnx")
+        OnnxPolicy(tmp_path / "bare.onnx", runtime=runtime)
 
 
 def test_export_refuses_a_residual_policy_and_a_bad_name(tmp_path: Path, capsys) -> None:
