@@ -14,8 +14,8 @@ frame-stack depth. Two runtimes read the same file (the ``onnx`` extra):
   layers and no per-call set-up. It reads the graphs ``roadenv export`` writes (an
   optional ``Sub``, ``Mul``, ``Clip`` normalisation, then ``Gemm`` layers each with an
   optional ``Relu`` or ``Tanh``, then an optional ``Clip``) and refuses any other, by
-  operator. Its actions equal onnxruntime's to float32 rounding
-  (``tests/training/test_export.py``).
+  operator. Its actions equal onnxruntime's and the policy's to 1e-5 on the tested
+  episodes (``tests/training/test_export.py``, ``tests/agents/test_onnx_policy.py``).
 
 ::
 
@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -51,7 +52,7 @@ _ACTIVATIONS = {"Relu": 1, "Tanh": 2}
 
 class OnnxPolicy:
     """An exported actor on onnxruntime (``threads`` intra-op threads; one: an ECU) or
-    on the compiled runtime (one thread).
+    on the compiled runtime (the caller's thread; ``threads`` must be 1).
 
     Attributes:
         name: display name (the file's stem by default).
@@ -62,8 +63,9 @@ class OnnxPolicy:
             episode's first), as SB3's ``VecFrameStack`` stacks them.
 
     Raises:
-        ValueError: ``runtime`` unknown, the file is not a graph written by
-            ``roadenv export``, or (compiled) a graph with operators it does not run.
+        ValueError: ``runtime`` unknown, ``threads`` not 1 on the compiled runtime, the
+            file is not a graph written by ``roadenv export`` (its metadata, or a width
+            other than theirs), or (compiled) a graph with operators it does not run.
     """
 
     def __init__(
@@ -75,6 +77,10 @@ class OnnxPolicy:
     ) -> None:
         if runtime not in RUNTIMES:
             raise ValueError(f"runtime must be one of {', '.join(RUNTIMES)}; got {runtime!r}")
+        if runtime == "compiled" and threads != 1:
+            raise ValueError(
+                f"threads must be 1 on the compiled runtime (one call, the caller's thread); got {threads}"
+            )
         path = Path(path)
         self.session: Any = None
         self.layers: Layers | None = None
@@ -98,11 +104,29 @@ class OnnxPolicy:
                 f"{str(path)!r} lacks the metadata {', '.join(missing)}: export it with "
                 "roadenv export RUN --out FILE.onnx"
             )
-        if runtime == "compiled":
-            self.layers = read_layers(model, str(path))
         self.observation_names: list[str] = json.loads(meta[META_OBSERVATION_NAMES])
         self.env_options: dict[str, Any] = json.loads(meta[META_ENV_OPTIONS])
         self.frame_stack = int(meta[META_FRAME_STACK])
+        if self.frame_stack < 1:
+            raise ValueError(f"{str(path)!r}: the frame stack must be >= 1, got {self.frame_stack}")
+        width = len(self.observation_names) * self.frame_stack
+        if runtime == "compiled":
+            self.layers = read_layers(model, str(path))
+            shape = (int(self.layers.sizes[0]), int(self.layers.sizes[-1]))
+        else:
+            ins = {i.name: i.shape for i in self.session.get_inputs()}
+            outs = {o.name: o.shape for o in self.session.get_outputs()}
+            dims = (ins.get("observation"), outs.get("action"))
+            shape = tuple(
+                d[1] if d is not None and len(d) == 2 and isinstance(d[1], int) else None
+                for d in dims
+            )
+        if shape != (width, 4):
+            raise ValueError(
+                f"{str(path)!r}: the graph's observation is (batch, {shape[0]}) and its action "
+                f"(batch, {shape[1]}); its metadata say {len(self.observation_names)} channels "
+                f"x {self.frame_stack} frames, and 4 commands"
+            )
         self.name = name or path.stem
         self.path = path
         self.runtime = runtime
@@ -151,21 +175,16 @@ class OnnxPolicy:
                 binding = self.session.io_binding()
                 binding.bind_cpu_input("observation", x)
                 binding.bind_ortvalue_output("action", ort.OrtValue.ortvalue_from_numpy(y))
-                run = _partial(self.session.run_with_iobinding, binding)
+                run = partial(self.session.run_with_iobinding, binding)
             else:
                 layers = self.layers
                 work = np.zeros((2, int(layers.sizes.max())), np.float32)
-                run = _partial(_forward, x, *layers, work, y)
+                run = partial(_forward, x, *layers, work, y)
             self._bound = (x, y, run)
         return self._bound
 
     def __repr__(self) -> str:
         return f"OnnxPolicy({self.name!r}, path={str(self.path)!r}, runtime={self.runtime!r})"
-
-
-def _partial(f: Callable[..., Any], *args: Any) -> Callable[[], Any]:
-    """``f`` with its arguments bound (the call of one decision, made once per batch size)."""
-    return lambda: f(*args)
 
 
 class Layers(NamedTuple):
@@ -181,30 +200,41 @@ class Layers(NamedTuple):
 
     mean: np.ndarray
     scale: np.ndarray
-    clip_obs: float
+    clip_obs: np.float32
     weights: np.ndarray
     offsets: np.ndarray
     sizes: np.ndarray
     activations: np.ndarray
-    low: float
-    high: float
+    low: np.float32
+    high: np.float32
 
 
 def read_layers(model: Any, source: str = "graph") -> Layers:
-    """The layers of an ONNX ``model`` as ``roadenv export`` writes it (a chain from the
-    input ``observation`` to the output ``action``).
+    """The layers of an ONNX ``model`` as ``roadenv export`` writes it: a chain of nodes
+    from the input ``observation`` (batch, width) to the output ``action``.
 
     Raises:
-        ValueError: naming ``source`` and the first node the chain does not allow.
+        ValueError: naming ``source`` and the first node (or input) the chain does not
+            allow, before any array is made.
     """
-    from onnx import numpy_helper
+    from onnx import helper, numpy_helper
 
     consts = {t.name: numpy_helper.to_array(t) for t in model.graph.initializer}
     for node in model.graph.node:
         if node.op_type == "Constant":
-            consts[node.output[0]] = numpy_helper.to_array(node.attribute[0].t)
-    current = model.graph.input[0].name
+            value = [
+                a for a in node.attribute if a.name in ("value", "value_float", "value_floats")
+            ]
+            if value:
+                got = helper.get_attribute_value(value[0])
+                consts[node.output[0]] = (
+                    numpy_helper.to_array(got) if value[0].name == "value" else np.asarray(got)
+                )
     width = _input_width(model, source)
+    outputs = [o.name for o in model.graph.output]
+    if "action" not in outputs:
+        raise ValueError(f"{source}: the graph has no output named 'action' (it has {outputs})")
+    current = "observation"
     mean = np.zeros(width, np.float32)
     scale = np.ones(width, np.float32)
     clip_obs, low, high = np.inf, -np.inf, np.inf
@@ -222,24 +252,42 @@ def read_layers(model: Any, source: str = "graph") -> Layers:
             "runtime='onnxruntime'"
         )
 
+    def per_channel(node: Any, value: np.ndarray) -> np.ndarray:
+        """A Sub's or Mul's constant as (width,): a scalar, (width,) or (1, width)."""
+        v = np.asarray(value, dtype=np.float32)
+        while v.ndim > 1 and v.shape[0] == 1:
+            v = v[0]
+        if v.shape not in ((), (1,), (width,)):
+            raise refuse(node, f"has a constant of shape {np.shape(value)} for {width} channels")
+        return np.broadcast_to(v, (width,)).copy()
+
     for node in model.graph.node:
         op = node.op_type
         if op == "Constant":
             continue
         if not node.input or node.input[0] != current:
             raise refuse(node, "does not continue the chain")
-        others = [consts.get(name) for name in node.input[1:]]
-        if any(o is None for o in others):
+        others = [None if name == "" else consts.get(name, ...) for name in node.input[1:]]
+        if any(o is ... for o in others):
             raise refuse(node, "takes a second input that is not a constant")
-        attrs = {a.name: a for a in node.attribute}
-        if op == "Sub" and stage == "input" and len(others) == 1:
-            mean = np.broadcast_to(others[0].astype(np.float32), (width,)).copy()
+        attrs = {a.name: helper.get_attribute_value(a) for a in node.attribute}
+        if op == "Sub" and stage == "input" and len(others) == 1 and others[0] is not None:
+            mean = per_channel(node, others[0])
             stage = "centred"
-        elif op == "Mul" and stage in ("input", "centred") and len(others) == 1:
-            scale = np.broadcast_to(others[0].astype(np.float32), (width,)).copy()
+        elif (
+            op == "Mul"
+            and stage in ("input", "centred")
+            and len(others) == 1
+            and others[0] is not None
+        ):
+            scale = per_channel(node, others[0])
             stage = "scaled"
-        elif op == "Clip" and stage != "output" and len(others) == 2:
-            lo, hi = (float(o) for o in others)
+        elif op == "Clip" and stage != "output" and len(others) <= 2:
+            bounds = others + [None] * (2 - len(others))  # an omitted bound: none
+            if any(b is not None and np.size(b) != 1 for b in bounds):
+                raise refuse(node, "has a bound that is not a scalar")
+            lo = -np.inf if bounds[0] is None else float(np.reshape(bounds[0], ()))
+            hi = np.inf if bounds[1] is None else float(np.reshape(bounds[1], ()))
             if stage == "layers":
                 low, high = lo, hi
                 stage = "output"
@@ -249,18 +297,24 @@ def read_layers(model: Any, source: str = "graph") -> Layers:
                 clip_obs = hi
                 stage = "clipped"
         elif op == "Gemm" and stage != "output":
-            alpha = attrs["alpha"].f if "alpha" in attrs else 1.0
-            beta = attrs["beta"].f if "beta" in attrs else 1.0
-            trans_a = attrs["transA"].i if "transA" in attrs else 0
-            trans_b = attrs["transB"].i if "transB" in attrs else 0
-            if alpha != 1.0 or beta != 1.0 or trans_a or len(others) != 2:
-                raise refuse(node, "is not x @ W + b")
-            w, b = others
-            w = (w if trans_b else w.T).astype(np.float32)  # (out, in)
+            if (
+                attrs.get("alpha", 1.0) != 1.0
+                or attrs.get("beta", 1.0) != 1.0
+                or attrs.get("transA", 0)
+                or len(others) != 2
+                or others[1] is None
+            ):
+                raise refuse(node, "is not x @ W + b")  # fmt: skip
+            w, b = (np.asarray(o, dtype=np.float32) for o in others)
+            if w.ndim != 2:
+                raise refuse(node, f"has weights of shape {w.shape}")
+            w = w if attrs.get("transB", 0) else w.T  # (out, in)
             w_in = width if not layers else layers[-1][0].shape[0]
-            if w.shape[1] != w_in or b.reshape(-1).shape != (w.shape[0],):
-                raise refuse(node, f"has weights {w.shape} for an input of {w_in}")
-            layers.append((w, b.reshape(-1).astype(np.float32)))
+            if w.shape[1] != w_in:
+                raise refuse(node, f"has weights {w.shape} (out, in) for an input of {w_in}")
+            if b.shape not in ((w.shape[0],), (1, w.shape[0])):
+                raise refuse(node, f"has a bias of shape {b.shape} for {w.shape[0]} outputs")
+            layers.append((w, b.reshape(-1)))
             activations.append(0)
             stage = "layers"
         elif op in _ACTIVATIONS and stage == "layers" and activations[-1] == 0:
@@ -268,27 +322,33 @@ def read_layers(model: Any, source: str = "graph") -> Layers:
         else:
             raise refuse(node, "is not allowed here")
         current = node.output[0]
-    if not layers or current != model.graph.output[0].name:
-        raise ValueError(f"{source}: the graph has no Gemm layer ending in its output")
+    if not layers or current != "action":
+        raise ValueError(f"{source}: the chain of Gemm layers does not end in the output 'action'")
     sizes = np.array([width] + [w.shape[0] for w, _ in layers], dtype=np.int64)
     blocks = [np.concatenate([w.reshape(-1), b]) for w, b in layers]
     offsets = np.cumsum([0] + [blk.size for blk in blocks[:-1]]).astype(np.int64)
     return Layers(
         mean,
         scale,
-        float(clip_obs),
+        np.float32(clip_obs),
         np.concatenate(blocks).astype(np.float32),
         offsets,
         sizes,
         np.array(activations, dtype=np.int64),
-        float(low),
-        float(high),
+        np.float32(low),
+        np.float32(high),
     )
 
 
 def _input_width(model: Any, source: str) -> int:
-    """The graph input's second dimension (ValueError if it is not a fixed number)."""
-    dims = model.graph.input[0].type.tensor_type.shape.dim
+    """The width of the graph's input ``observation`` (batch, width), fixed (ValueError
+    otherwise)."""
+    inputs = {i.name: i for i in model.graph.input}
+    if "observation" not in inputs:
+        raise ValueError(
+            f"{source}: the graph has no input named 'observation' (it has {list(inputs)})"
+        )
+    dims = inputs["observation"].type.tensor_type.shape.dim
     if len(dims) != 2 or not dims[1].dim_value:
         raise ValueError(f"{source}: the input is not (batch, width) with a fixed width")
     return int(dims[1].dim_value)

@@ -309,6 +309,9 @@ def check_same_layout(
         )
 
 
+_FLOAT32, _BOOL = np.dtype(np.float32), np.dtype(np.bool_)
+
+
 def stack_frames(
     obs: np.ndarray,
     stacked: np.ndarray | None,
@@ -322,15 +325,39 @@ def stack_frames(
     an env whose episode starts (or with no stack yet) restarts from zeros. ``obs`` is
     one observation (d,) or a batch (n, d); the stack is (n, d * depth) float32,
     written into ``out`` if given (which may be ``stacked`` itself: rolled in place).
-    One compiled call does the roll, so a batch of one costs about a microsecond.
+    One compiled call does the roll (about 5 µs for a batch of one).
+
+    Raises:
+        ValueError: ``depth`` not an integer >= 1, ``obs`` not (d,) or (n, d), or ``out``
+            not a writable float32 C-contiguous (n, d * depth) array.
     """
+    if not (type(depth) is int or isinstance(depth, np.integer)) or depth < 1:
+        raise ValueError(f"depth must be an integer >= 1, got {depth!r}")
+    obs = np.asarray(obs)
+    if obs.ndim not in (1, 2):
+        raise ValueError(
+            f"obs must be one observation (d,) or a batch (n, d), got shape {obs.shape}"
+        )
     single = obs.ndim == 1
     batch = obs.reshape(1, -1) if single else obs
-    if batch.dtype != np.float32 or not batch.flags.c_contiguous:
+    if batch.dtype != _FLOAT32 or not batch.flags.c_contiguous:
         batch = np.ascontiguousarray(batch, dtype=np.float32)
     n, d = batch.shape
     width = d * depth
-    new = np.empty((n, width), dtype=np.float32) if out is None else out
+    if out is None:
+        new = np.empty((n, width), dtype=np.float32)
+    elif (
+        not isinstance(out, np.ndarray)
+        or out.shape != (n, width)
+        or out.dtype != _FLOAT32
+        or not (out.flags.c_contiguous and out.flags.writeable)
+    ):
+        raise ValueError(
+            f"out must be a writable float32 C-contiguous array of shape {(n, width)}, got "
+            f"{getattr(out, 'dtype', type(out).__name__)} {np.shape(out)}"
+        )
+    else:
+        new = out
     if stacked is None or np.shape(stacked) != (n, width):
         _push_frame(new, new, batch, np.ones(n, dtype=np.bool_))
     else:
@@ -344,7 +371,7 @@ def _restart_mask(episode_start: Any, n: int) -> np.ndarray:
     """``episode_start`` as the contiguous boolean (n,) the compiled roll reads."""
     if (
         isinstance(episode_start, np.ndarray)
-        and episode_start.dtype == np.bool_
+        and episode_start.dtype == _BOOL
         and episode_start.shape == (n,)
         and episode_start.flags.c_contiguous
     ):

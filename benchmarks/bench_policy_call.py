@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from agents import load_policy
-from agents.onnx_policy import OnnxPolicy
+from agents.onnx_policy import RUNTIMES, OnnxPolicy
 from agents.policy import stack_frames
 from roadenv.envs.vector import RoadRideVectorEnv
 from roadenv.training.export import export_onnx
@@ -87,7 +87,7 @@ def main() -> None:
     env = RoadRideVectorEnv(1, road_class="C", speed_kmh=70.0, **(policy.env_options or {}))
     with tempfile.TemporaryDirectory() as tmp:
         path = export_onnx(args.run, f"{tmp}/policy.onnx")
-        runtimes = {r: OnnxPolicy(path, runtime=r) for r in ("onnxruntime", "compiled")}
+        runtimes = {r: OnnxPolicy(path, runtime=r) for r in RUNTIMES}
     obs, _ = env.reset(seed=0)
     start = np.zeros(1, dtype=bool)
     pieces: dict[str, Callable[[], object]] = {}

@@ -250,3 +250,12 @@ def test_stack_frames_rolls_like_a_deque_in_place_or_not() -> None:
     np.testing.assert_array_equal(one[-d:], obs[0].astype(np.float32))
     with pytest.raises(ValueError, match="frame stack: episode_start must have one flag"):
         stack_frames(obs, copied, [True], depth)
+    for depth_ in (0, 1.5, True):
+        with pytest.raises(ValueError, match="depth must be an integer >= 1"):
+            stack_frames(obs, None, None, depth_)
+    for out in (np.zeros((n + 1, d * depth), np.float32), np.zeros((n, d * depth)),
+                np.zeros((d * depth, n), np.float32).T):  # fmt: skip
+        with pytest.raises(ValueError, match=r"out must be a writable float32 C-contiguous"):
+            stack_frames(obs, None, None, depth, out=out)
+    with pytest.raises(ValueError, match=r"obs must be one observation \(d,\) or a batch"):
+        stack_frames(obs[None], None, None, depth)

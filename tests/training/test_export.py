@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.onnx_policy import OnnxPolicy
+from agents.onnx_policy import RUNTIMES, OnnxPolicy
 from roadenv.cli.main import main
 from roadenv.training.imitation import ImitationPreset, run_imitation
 
@@ -90,7 +90,7 @@ def test_a_shipped_policy_exports_and_runs_on_both_runtimes(tmp_path: Path, run:
     out = tmp_path / "policy.onnx"
     assert main(["export", run, "--out", str(out)]) == 0
     policy = load_policy(run)
-    runtimes = {r: OnnxPolicy(out, runtime=r) for r in ("onnxruntime", "compiled")}
+    runtimes = {r: OnnxPolicy(out, runtime=r) for r in RUNTIMES}
     layers = runtimes["compiled"].layers
     vn = policy.vecnormalize
     assert layers is not None
