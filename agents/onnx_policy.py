@@ -63,9 +63,12 @@ class OnnxPolicy:
             episode's first), as SB3's ``VecFrameStack`` stacks them.
 
     Raises:
-        ValueError: ``runtime`` unknown, ``threads`` not 1 on the compiled runtime, the
-            file is not a graph written by ``roadenv export`` (its metadata, or a width
-            other than theirs), or (compiled) a graph with operators it does not run.
+        ValueError: ``runtime`` unknown, ``threads`` not an integer >= 1 (not 1 on the
+            compiled runtime), ``path`` a run directory or model zip, the file not a
+            graph written by ``roadenv export`` (its metadata, its input and output
+            names, or a width other than the metadata's), or (compiled) a graph with
+            operators it does not run.
+        FileNotFoundError: no file at ``path``.
     """
 
     def __init__(
@@ -77,11 +80,21 @@ class OnnxPolicy:
     ) -> None:
         if runtime not in RUNTIMES:
             raise ValueError(f"runtime must be one of {', '.join(RUNTIMES)}; got {runtime!r}")
+        if type(threads) is not int or threads < 1:
+            raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
         if runtime == "compiled" and threads != 1:
             raise ValueError(
-                f"threads must be 1 on the compiled runtime (one call, the caller's thread); got {threads}"
+                f"threads must be 1 on the compiled runtime (one call, the caller's thread); "
+                f"got {threads!r}"
             )
         path = Path(path)
+        if path.is_dir() or path.suffix.lower() == ".zip":
+            raise ValueError(
+                f"{str(path)!r} is a run or a model, not an exported graph: write one with "
+                "roadenv export RUN --out FILE.onnx, or load the run with agents.load_policy"
+            )
+        if not path.is_file():
+            raise FileNotFoundError(f"no ONNX file at {str(path)!r}")
         self.session: Any = None
         self.layers: Layers | None = None
         if runtime == "onnxruntime":
@@ -116,11 +129,14 @@ class OnnxPolicy:
         else:
             ins = {i.name: i.shape for i in self.session.get_inputs()}
             outs = {o.name: o.shape for o in self.session.get_outputs()}
-            dims = (ins.get("observation"), outs.get("action"))
-            shape = tuple(
-                d[1] if d is not None and len(d) == 2 and isinstance(d[1], int) else None
-                for d in dims
-            )
+            if "observation" not in ins or "action" not in outs:
+                raise ValueError(
+                    f"{str(path)!r}: the graph's input must be named 'observation' and its "
+                    f"output 'action' (it has {list(ins)} and {list(outs)}), as roadenv "
+                    "export writes them"
+                )
+            dims = (ins["observation"], outs["action"])
+            shape = tuple(d[1] if len(d) == 2 and isinstance(d[1], int) else None for d in dims)
         if shape != (width, 4):
             raise ValueError(
                 f"{str(path)!r}: the graph's observation is (batch, {shape[0]}) and its action "

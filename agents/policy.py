@@ -294,8 +294,11 @@ def check_same_layout(
     name: str, trained: Sequence[str], env_options: dict[str, Any], env: LayoutSource
 ) -> None:
     """Refuse (ValueError) an ``env`` whose observation is not the ``trained`` layout of
-    policy ``name``, naming the first channels that differ."""
-    names, _ = resolve_layout(env)
+    policy ``name``: other channels (the first that differ are named) or, when ``env``
+    carries its configuration, the same channels under other layout options (a preview
+    over another distance, another control rate: the same names, other meanings; a
+    policy without a preview reads no preview option)."""
+    names, config = resolve_layout(env)
     if tuple(names) != tuple(trained):
         diff = [
             f"{i}: {a!r} vs {b!r}"
@@ -306,6 +309,21 @@ def check_same_layout(
             f"policy {name!r} was trained on a {len(trained)}-channel observation (env "
             f"options {env_options}); the env has {len(names)} channels"
             + (f", differing at {'; '.join(diff)}" if diff else "")
+        )
+    if config is None:
+        return
+    have = layout_options(config)
+    unread = ("preview_distance", "preview_rear") if not env_options.get("preview_points") else ()
+    other = {
+        k: have[k] for k, v in env_options.items() if k in have and k not in unread and have[k] != v
+    }
+    if other:
+        raise ValueError(
+            f"policy {name!r} was trained with "
+            + ", ".join(f"{k}={env_options[k]!r}" for k in other)
+            + "; the env has "
+            + ", ".join(f"{k}={v!r}" for k, v in other.items())
+            + f" (make the env with the policy's env_options: {env_options})"
         )
 
 

@@ -76,13 +76,13 @@ def export_onnx(run: str | Path, out: str | Path) -> Path:
     Raises:
         ValueError / RunDirError: not a run, a residual or SAC policy, ``out`` not .onnx.
     """
+    target = Path(out)
+    if target.suffix.lower() != ".onnx":
+        raise ValueError(f"out (--out) must be a .onnx file, got {str(target)!r}")
     import torch
 
     from agents import load_policy
 
-    target = Path(out)
-    if target.suffix.lower() != ".onnx":
-        raise ValueError(f"--out must be a .onnx file, got {str(target)!r}")
     policy = load_policy(run)
     actor = _actor_module(policy)
     width = policy.network_width * policy.frame_stack

@@ -227,3 +227,28 @@ def test_a_graph_that_disagrees_with_its_metadata_is_refused(tmp_path: Path) -> 
         OnnxPolicy(wide, runtime="tvm")
     with pytest.raises(ValueError, match="threads must be 1 on the compiled runtime"):
         OnnxPolicy(wide, runtime="compiled", threads=2)
+    for threads in (0, "1", 2.5):
+        with pytest.raises(ValueError, match="threads must be an integer >= 1"):
+            OnnxPolicy(wide, threads=threads)
+
+
+def test_a_run_a_missing_file_and_other_names_are_refused(tmp_path: Path) -> None:
+    """A run directory or a model zip points to the export; a missing file is named; a
+    graph whose input or output has another name is refused on both runtimes."""
+    (tmp_path / "model.zip").write_bytes(b"PK")
+    for run in (tmp_path, tmp_path / "model.zip"):
+        with pytest.raises(ValueError, match="roadenv export RUN --out FILE.onnx, or load"):
+            OnnxPolicy(run)
+    with pytest.raises(FileNotFoundError, match="no ONNX file at .*absent.onnx"):
+        OnnxPolicy(tmp_path / "absent.onnx", runtime="compiled")
+    renamed = _save(tmp_path / "renamed.onnx", *_gemm()[:1], [], last="y")
+    graph = onnx.load(str(renamed))
+    graph.graph.node[0].output[0] = "y"
+    graph.graph.initializer.extend(_gemm()[1])
+    onnx.save(graph, str(renamed))
+    with pytest.raises(
+        ValueError, match="output 'action' \\(it has \\['observation'\\] and \\['y'\\]"
+    ):
+        OnnxPolicy(renamed)
+    with pytest.raises(ValueError, match="no output named 'action'"):
+        OnnxPolicy(renamed, runtime="compiled")

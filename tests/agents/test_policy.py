@@ -157,6 +157,12 @@ def test_policy_refuses_another_layout(ppo_run: Path) -> None:
     with pytest.raises(ValueError, match="trained on a 22-channel observation"):
         pol.bind(make_config(obs_mode="full"))
     assert pol.bind(make_config(episode_seconds=2.0)) is pol
+    # The same channels under another control rate mean other things: refused.
+    with pytest.raises(
+        ValueError, match=r"trained with control_hz=100.0; the env has control_hz=200.0"
+    ):
+        pol.bind(make_config(control_hz=200.0))
+    assert pol.bind(make_config(preview_distance=5.0)) is pol  # it reads no preview
     from roadenv.evaluation import evaluate
 
     class Relabelled:

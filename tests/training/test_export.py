@@ -85,6 +85,7 @@ def test_a_shipped_policy_exports_and_runs_on_both_runtimes(tmp_path: Path, run:
     normalisation): both runtimes give the policy's actions over a 2 s episode of three
     roads."""
     from agents import load_policy
+    from roadenv.envs.config import make_config
     from roadenv.envs.vector import RoadRideVectorEnv
 
     out = tmp_path / "policy.onnx"
@@ -96,6 +97,13 @@ def test_a_shipped_policy_exports_and_runs_on_both_runtimes(tmp_path: Path, run:
     assert layers is not None
     assert layers.clip_obs == (vn.clip_obs if vn is not None and vn.norm_obs else np.inf)
     env = RoadRideVectorEnv(3, episode_seconds=2.0, **policy.env_options)
+    for runtime in runtimes.values():
+        assert runtime.bind(env) is runtime
+        # The same channel names over another preview distance: refused.
+        with pytest.raises(
+            ValueError, match="preview_distance=3.0; the env has preview_distance=5.0"
+        ):
+            runtime.bind(make_config(**{**policy.env_options, "preview_distance": 5.0}))
     states, state = dict.fromkeys(runtimes), None
     obs, _ = env.reset(seed=11)
     for k in range(env.config.n_steps):
