@@ -1,4 +1,4 @@
-"""``roadenv compile``: fill numba's on-disk cache with the physics kernels, in parallel.
+"""``roadenv compile``: fill numba's on-disk cache with the project's kernels, in parallel.
 
 The kernels compile on first use, one after another, in the process that needs them:
 about a minute for a single env, two more for a large vector env and the MPC. Several
@@ -7,10 +7,11 @@ Ray workers) each compile the same kernels. This command compiles them once, spr
 over ``--jobs`` processes, so that every later process loads them from the cache: run
 it in a container build, or before a parallel test run (``tests/conftest.py`` does).
 
-Each :class:`KernelGroup` drives the public entry points (``RoadRideEnv``,
-``RoadRideVectorEnv``, ``preview_mpc``, ``EpisodeGradient``, ``simulate``) on a tiny
-problem, so that numba compiles the very signatures later runs use. A group whose
-kernels are all in the cache already is skipped (:func:`roadenv._numba.cache_is_warm`).
+Each :class:`KernelGroup` drives the entry points (``RoadRideEnv``,
+``RoadRideVectorEnv``, ``preview_mpc``, ``EpisodeGradient``, ``simulate``, the
+policies' frame stack and the compiled ONNX runtime) on a tiny problem, so that numba
+compiles the very signatures later runs use. A group whose kernels are all in the
+cache already is skipped (:func:`roadenv._numba.cache_is_warm`).
 """
 
 from __future__ import annotations
@@ -90,6 +91,30 @@ def _mpc() -> None:
     grad.reward_and_gradient(np.zeros((grad.n_steps, 4)))
 
 
+def _policy() -> None:
+    """The trained policies' frame stack, and the compiled runtime of an exported actor
+    (``agents.OnnxPolicy(..., runtime="compiled")``) on a one-layer network, with the
+    argument types its ``predict`` passes."""
+    from agents.onnx_policy import Layers, _forward
+    from agents.policy import stack_frames
+
+    f32 = np.float32
+    x, stack = stack_frames(np.zeros((1, 3), f32), None, None, 2)
+    stack_frames(np.zeros((1, 3), f32), stack, np.array([False]), 2, out=stack)
+    layers = Layers(
+        mean=np.zeros(6, f32),
+        scale=np.ones(6, f32),
+        clip_obs=f32(np.inf),
+        weights=np.zeros(4 * 6 + 4, f32),
+        offsets=np.zeros(1, np.int64),
+        sizes=np.array([6, 4], dtype=np.int64),
+        activations=np.zeros(1, dtype=np.int64),
+        low=f32(-1.0),
+        high=f32(1.0),
+    )
+    _forward(stack, *layers, np.zeros((2, 6), f32), np.zeros((1, 4), f32))
+
+
 @dataclass(frozen=True)
 class KernelGroup:
     """Kernels compiled together in one process: ``run`` calls them, ``kernels`` names
@@ -112,8 +137,8 @@ class KernelGroup:
         return all(cache_is_warm(d) for d in self.dispatchers())
 
 
-#: Longest first (of one core here, about 110 s, 60 s, 50 s and 40 s): the pool starts
-#: them in this order.
+#: Longest first (of one core here, about 110 s, 60 s, 50 s, 40 s and 5 s): the pool
+#: starts them in this order.
 GROUPS: tuple[KernelGroup, ...] = (
     KernelGroup(
         "mpc",
@@ -144,6 +169,11 @@ GROUPS: tuple[KernelGroup, ...] = (
         "vehicle",
         _vehicle,
         ("roadenv.vehicle.core:_advance_serial", "roadenv.vehicle.core:_advance_parallel"),
+    ),
+    KernelGroup(
+        "policy",
+        _policy,
+        ("agents.policy:_push_frame", "agents.onnx_policy:_forward", "agents.onnx_policy:_layer"),
     ),
 )
 
@@ -201,10 +231,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``compile`` subcommand."""
     p = subparsers.add_parser(
         "compile",
-        help="compile the physics kernels into numba's on-disk cache, in parallel",
+        help="compile the project's numba kernels into the on-disk cache, in parallel",
         description=(
-            "Compile the physics kernels (single and vector env, preview MPC, adjoint, "
-            "simulation) into numba's on-disk cache, spread over several processes. "
+            "Compile the project's numba kernels (single and vector env, preview MPC, "
+            "adjoint, simulation, the policies' frame stack and the compiled ONNX "
+            "runtime) into numba's on-disk cache, spread over several processes. "
             "Kernels otherwise compile on first use in each process that needs them; run "
             "this once in a container build or before starting many processes at once."
         ),

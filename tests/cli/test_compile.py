@@ -51,7 +51,7 @@ def test_the_cli_refuses_zero_jobs_in_one_line(capsys: pytest.CaptureFixture[str
 
 def test_every_group_names_its_kernels() -> None:
     names = [g.name for g in GROUPS]
-    assert names == ["mpc", "vector-env", "single-env", "vehicle"]
+    assert names == ["mpc", "vector-env", "single-env", "vehicle", "policy"]
     for group in GROUPS:
         kernels = group.dispatchers()
         assert kernels and all(hasattr(k, "stats") for k in kernels), group.name
@@ -63,8 +63,8 @@ def test_a_cold_cache_compiled_once_serves_every_entry_point(tmp_path: Path) -> 
     cmd = [sys.executable, "-m", "roadenv.cli.main", "compile", "--jobs", "2"]
     first = subprocess.run(cmd, env=_env(cache), capture_output=True, text=True, timeout=1200)
     assert first.returncode == 0, first.stderr
-    assert "compiling mpc, vector-env, single-env, vehicle in 2 processes" in first.stderr
-    assert first.stderr.count("(4/4)") == 1
+    assert "compiling mpc, vector-env, single-env, vehicle, policy in 2 processes" in first.stderr
+    assert first.stderr.count("(5/5)") == 1
     again = subprocess.run(cmd, env=_env(cache), capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert "every kernel is in the cache already" in again.stderr

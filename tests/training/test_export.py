@@ -113,6 +113,14 @@ def test_a_shipped_policy_exports_and_runs_on_both_runtimes(tmp_path: Path, run:
             got, states[r] = runtime.predict(obs, states[r], start)
             np.testing.assert_allclose(got, action, atol=1e-5)
         obs, *_ = env.step(action)
+    # roadenv compile's policy group compiles the very signatures predict uses: one each.
+    # (_layer is compiled inside _forward: it holds no signature of its own.)
+    from agents.onnx_policy import _forward
+    from agents.policy import _push_frame
+    from roadenv.cli.compile import GROUPS
+
+    next(g for g in GROUPS if g.name == "policy").run()
+    assert [len(k.signatures) for k in (_push_frame, _forward)] == [1, 1]
 
 
 @pytest.mark.parametrize("runtime", ["onnxruntime", "compiled"])
