@@ -251,8 +251,8 @@ def read_layers(model: Any, source: str = "graph") -> Layers:
     if "action" not in outputs:
         raise ValueError(f"{source}: the graph has no output named 'action' (it has {outputs})")
     current = "observation"
-    mean = np.zeros(width, np.float32)
-    scale = np.ones(width, np.float32)
+    mean: np.ndarray | None = None  # no normalisation unless the graph has one
+    scale: np.ndarray | None = None
     clip_obs, low, high = np.inf, -np.inf, np.inf
     # The chain's stages in order: input, centred (Sub), scaled (Mul), clipped (Clip),
     # layers (Gemm, each with its activation), output (Clip).
@@ -340,12 +340,28 @@ def read_layers(model: Any, source: str = "graph") -> Layers:
         current = node.output[0]
     if not layers or current != "action":
         raise ValueError(f"{source}: the chain of Gemm layers does not end in the output 'action'")
+    return pack_layers(layers, activations, mean, scale, clip_obs, low, high)
+
+
+def pack_layers(
+    layers: list[tuple[np.ndarray, np.ndarray]],
+    activations: list[int],
+    mean: np.ndarray | None = None,
+    scale: np.ndarray | None = None,
+    clip_obs: float = np.inf,
+    low: float = -np.inf,
+    high: float = np.inf,
+) -> Layers:
+    """:class:`Layers` of the dense layers ``(W (out, in), b (out,))`` with their
+    activation codes (0 none, 1 ReLU, 2 tanh), in the types the compiled runtime's
+    kernel takes (one signature for every network); no normalisation by default."""
+    width = layers[0][0].shape[1]
     sizes = np.array([width] + [w.shape[0] for w, _ in layers], dtype=np.int64)
-    blocks = [np.concatenate([w.reshape(-1), b]) for w, b in layers]
+    blocks = [np.concatenate([np.reshape(w, -1), b]) for w, b in layers]
     offsets = np.cumsum([0] + [blk.size for blk in blocks[:-1]]).astype(np.int64)
     return Layers(
-        mean,
-        scale,
+        np.zeros(width, np.float32) if mean is None else np.asarray(mean, np.float32),
+        np.ones(width, np.float32) if scale is None else np.asarray(scale, np.float32),
         np.float32(clip_obs),
         np.concatenate(blocks).astype(np.float32),
         offsets,

@@ -95,23 +95,13 @@ def _policy() -> None:
     """The trained policies' frame stack, and the compiled runtime of an exported actor
     (``agents.OnnxPolicy(..., runtime="compiled")``) on a one-layer network, with the
     argument types its ``predict`` passes."""
-    from agents.onnx_policy import Layers, _forward
+    from agents.onnx_policy import _forward, pack_layers
     from agents.policy import stack_frames
 
     f32 = np.float32
-    x, stack = stack_frames(np.zeros((1, 3), f32), None, None, 2)
+    _, stack = stack_frames(np.zeros((1, 3), f32), None, None, 2)
     stack_frames(np.zeros((1, 3), f32), stack, np.array([False]), 2, out=stack)
-    layers = Layers(
-        mean=np.zeros(6, f32),
-        scale=np.ones(6, f32),
-        clip_obs=f32(np.inf),
-        weights=np.zeros(4 * 6 + 4, f32),
-        offsets=np.zeros(1, np.int64),
-        sizes=np.array([6, 4], dtype=np.int64),
-        activations=np.zeros(1, dtype=np.int64),
-        low=f32(-1.0),
-        high=f32(1.0),
-    )
+    layers = pack_layers([(np.zeros((4, 6), f32), np.zeros(4, f32))], [0], low=-1.0, high=1.0)
     _forward(stack, *layers, np.zeros((2, 6), f32), np.zeros((1, 4), f32))
 
 
